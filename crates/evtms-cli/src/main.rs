@@ -25,6 +25,13 @@ enum Command {
     Run(cmd::run::Args),
     /// Compare layouts over cycles: the paper's Table 3, comparison plots and a recommendation
     Compare(cmd::compare::Args),
+    /// Run the coupled model in real time with fixed steps, optionally linked to a peer over UDP
+    Rt(cmd::rt::Args),
+    /// Split software-in-the-loop: drive and TMS as two processes over UDP, against the monolithic model
+    Sil(cmd::sil::Args),
+    /// One node of `evtms sil` (started by it)
+    #[command(hide = true)]
+    SilNode(cmd::sil::NodeArgs),
     /// Drive a vehicle over a cycle: speeds, torques, powers and heat powers of the e-drives
     Drive(cmd::drive::Args),
     /// List the built-in driving cycles with their statistics
@@ -54,6 +61,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(a) => cmd::run::run(a),
+        Command::Rt(a) => cmd::rt::run(a),
+        Command::Sil(a) => cmd::sil::run(a),
+        Command::SilNode(a) => cmd::sil::run_node(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Drive(a) => cmd::drive::run(a),
         Command::Cycles(a) => cmd::cycles::run(a),

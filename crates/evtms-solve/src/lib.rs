@@ -6,9 +6,12 @@
 //! - [`sparse::SparseLu`]: fixed-pattern sparse LU (minimum-degree ordering, symbolic fill
 //!   once, allocation-free numeric factorisation and solves).
 //! - [`jacobian::FdJacobian`]: coloured finite-difference Jacobian on the model's pattern.
-//! - [`ros2::Rosenbrock`]: adaptive two-stage Rosenbrock–W method for offline runs.
+//! - [`rosenbrock::Rosenbrock`]: adaptive Rosenbrock–W methods (ROS34PW2 by default) for
+//!   offline runs.
 //! - [`run::run_offline`]: the offline loop (breakpoint to breakpoint, outputs to a
 //!   [`sink::Sink`]).
+//! - [`fixed::FixedStepper`]: the same stages with a fixed step and a Jacobian refreshed one
+//!   colour per step, for real time and co-simulation; [`fixed::run_fixed`] to verify it.
 //!
 //! ```
 //! use evtms_core::system::{OdeSystem, Pattern, StateInfo, StateKind};
@@ -27,6 +30,7 @@
 //! assert!((x[0] - (300.0 + 50.0 * (-1.0f64).exp())).abs() < 0.05);
 //! ```
 
+pub mod fixed;
 pub mod jacobian;
 pub mod lsq;
 pub mod newton;
@@ -36,6 +40,7 @@ pub mod sink;
 pub mod sparse;
 pub mod test_models;
 
+pub use fixed::{FixedOptions, FixedStepper, run_fixed};
 pub use rosenbrock::{RosOptions, Rosenbrock, SolveError};
 pub use run::{RunOptions, RunReport, run_offline};
 pub use sink::{MemorySink, NullSink, Sink};

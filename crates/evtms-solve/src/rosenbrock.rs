@@ -242,6 +242,8 @@ pub struct RosStats {
     pub jacobians: usize,
     /// numeric factorisations
     pub factorizations: usize,
+    /// singular factorisations (fixed-step use: the previous factors were kept)
+    pub singular: usize,
 }
 
 /// The integrator with all its work space (allocated once).
@@ -270,6 +272,8 @@ pub struct Rosenbrock {
     ystage: Vec<f64>,
     y_new: Vec<f64>,
     y_old: Vec<f64>,
+    /// amortised Jacobian (fixed-step use): next colour to evaluate, `usize::MAX` when idle
+    next_color: usize,
     /// counters
     pub stats: RosStats,
 }
@@ -321,6 +325,7 @@ impl Rosenbrock {
             ystage: vec![0.0; n],
             y_new: vec![0.0; n],
             y_old: vec![0.0; n],
+            next_color: usize::MAX,
             stats: RosStats::default(),
         }
     }
@@ -436,6 +441,96 @@ impl Rosenbrock {
         }
         self.h_used = h;
         self.y_new.iter().all(|v| v.is_finite())
+    }
+
+    /// One step of size `h` from (t, x) for real-time use: bounded cost, no allocation, no
+    /// failure. The Jacobian is refreshed by pieces: while a refresh is under way (see
+    /// [`Rosenbrock::begin_jacobian_refresh`]) each step evaluates one colour of the
+    /// finite-difference Jacobian at its own state, and the step after the last colour loads
+    /// and factorises I − γhJ; the stages meanwhile use the previous factorisation (a W-method
+    /// keeps its order with any matrix). With `with_ft` the model's ∂f/∂t enters the stages
+    /// (inputs that vary within the step: a cycle); without, the inputs are held over the
+    /// step. Returns whether the step was taken: `false` (and `x` unchanged) when the matrix
+    /// was singular (a fresh Jacobian is then started) or the new state not finite; the
+    /// caller decides what that means.
+    pub fn step_realtime<S: OdeSystem + ?Sized>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        x: &mut [f64],
+        h: f64,
+        with_ft: bool,
+    ) -> bool {
+        sys.rhs(t, x, &mut self.f0);
+        self.stats.rhs_evals += 1;
+        if with_ft {
+            sys.time_derivative(t, x, &self.f0, &mut self.ft);
+        } else {
+            self.ft.iter_mut().for_each(|v| *v = 0.0);
+        }
+        let gh = self.tab.gamma * h;
+        if self.next_color != usize::MAX {
+            if self.next_color < self.jac.colors() {
+                self.jac.eval_color(sys, self.next_color, t, x, &self.f0);
+                self.stats.rhs_evals += 1;
+                self.next_color += 1;
+            } else {
+                // every colour is in: the new matrix
+                self.next_color = usize::MAX;
+                self.stats.jacobians += 1;
+                self.jac_valid = true;
+                self.jac_age = 0;
+                self.factored_gh = f64::NAN;
+            }
+        }
+        if gh != self.factored_gh {
+            self.lu.load(self.jac.values(), -gh, 1.0);
+            self.stats.factorizations += 1;
+            match self.lu.factor() {
+                Ok(()) => self.factored_gh = gh,
+                Err(_) => {
+                    // no usable matrix: this step is skipped and a fresh Jacobian started
+                    self.stats.singular += 1;
+                    self.factored_gh = f64::NAN;
+                    self.begin_jacobian_refresh();
+                }
+            }
+        }
+        if self.factored_gh.is_nan() {
+            return false;
+        }
+        let finite = self.stages(sys, t, x, h);
+        if finite {
+            x.copy_from_slice(&self.y_new);
+            self.stats.steps += 1;
+            self.jac_age += 1;
+        } else {
+            self.stats.rejected += 1;
+        }
+        finite
+    }
+
+    /// Starts a piecewise Jacobian refresh for [`Rosenbrock::step_realtime`] (one colour per
+    /// step from the next step on); no effect while one is under way.
+    pub fn begin_jacobian_refresh(&mut self) {
+        if self.next_color == usize::MAX {
+            self.next_color = 0;
+        }
+    }
+
+    /// Whether a piecewise Jacobian refresh is under way.
+    pub fn refreshing(&self) -> bool {
+        self.next_color != usize::MAX
+    }
+
+    /// Evaluates the whole Jacobian at (t, x) and factorises I − γhJ now (setup, outside a
+    /// real-time loop).
+    pub fn prepare<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, x: &[f64], h: f64) -> Result<(), SolveError> {
+        sys.rhs(t, x, &mut self.f0);
+        self.stats.rhs_evals += 1;
+        self.refresh_jacobian(sys, t, x);
+        self.next_color = usize::MAX;
+        self.factor_for(self.tab.gamma * h).map_err(|p| SolveError::Singular { t, source: p })
     }
 
     /// One ROS2 step of size `h` from (t, x), without error control (pseudo-transient

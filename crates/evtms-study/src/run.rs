@@ -185,6 +185,19 @@ pub fn build(
     cycle: &DriveCycle,
     c: &RunConditions,
 ) -> (CoupledModel, Vec<f64>) {
+    build_with(layout, Some(vehicle), Source::Cycle(cycle.clone()), cycle.speed()[0], c)
+}
+
+/// Builds a coupled model with any input source: with a vehicle (`Source::Cycle`,
+/// `Source::DriveHeld`: the drive starts at `v0` \[m/s\]) or without (`Source::Held`,
+/// `Source::Table`: the TMS alone), and its initial state as in [`build`].
+pub fn build_with(
+    layout: &Layout,
+    vehicle: Option<&VehicleConfig>,
+    source: Source,
+    v0: f64,
+    c: &RunConditions,
+) -> (CoupledModel, Vec<f64>) {
     let layout = layout_with(layout, c);
     let ambient = c_to_k(c.ambient_c);
     let t0 = c_to_k(c.initial_temp_c.unwrap_or(c.ambient_c));
@@ -193,14 +206,16 @@ pub fn build(
         Ok((x, _)) => x,
         Err(_) => tms.net.initial_state(crate::hydraulics::CMD0),
     };
-    let drive = vehicle.drive_model();
-    let xd = drive.initial_state(cycle.speed()[0]);
     let xt = tms.initial_state(t0, &hyd);
-    let mut m = CoupledModel::new(Some(drive), tms, Source::Cycle(cycle.clone()), ambient);
+    let drive = vehicle.map(|v| v.drive_model());
+    let mut x = drive.as_ref().map(|d| d.initial_state(v0).to_vec()).unwrap_or_default();
+    x.extend(xt);
+    let mut m = CoupledModel::new(drive, tms, source, ambient);
     m.derating = c.derating;
     m.fan = c.fan;
-    let mut x = xd.to_vec();
-    x.extend(xt);
+    let mut u = evtms_core::tms::TmsInputs::idle(ambient);
+    u.fan = c.fan;
+    m.set_inputs(u);
     (m, x)
 }
 

@@ -51,6 +51,33 @@ fn check(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), UsageEr
 }
 
 impl ConditionArgs {
+    /// The same conditions as command-line arguments (for a child process).
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = vec!["--ambient-c".to_string(), self.ambient_c.to_string()];
+        let mut opt = |name: &str, x: Option<f64>| {
+            if let Some(x) = x {
+                v.push(format!("--{name}"));
+                v.push(x.to_string());
+            }
+        };
+        opt("initial-temp-c", self.initial_temp_c);
+        opt("motor-min-flow-lpm", self.motor_min_flow_lpm);
+        opt("inverter-min-flow-lpm", self.inverter_min_flow_lpm);
+        opt("motor-max-inlet-c", self.motor_max_inlet_c);
+        opt("inverter-max-inlet-c", self.inverter_max_inlet_c);
+        v.extend(["--fan".to_string(), self.fan.to_string(), "--rtol".to_string(), self.rtol.to_string()]);
+        if self.derating {
+            v.push("--derating".into());
+        }
+        for (name, p) in [("--vehicle", &self.vehicle), ("--components", &self.components)] {
+            if let Some(p) = p {
+                v.push(name.into());
+                v.push(p.display().to_string());
+            }
+        }
+        v
+    }
+
     /// The run conditions, or a usage error naming the argument.
     pub fn conditions(&self) -> Result<RunConditions, UsageError> {
         check("ambient-c", self.ambient_c, -40.0, 60.0, "°C")?;

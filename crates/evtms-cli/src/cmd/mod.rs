@@ -8,4 +8,6 @@ pub mod fit_curve;
 pub mod hydraulics;
 pub mod layouts;
 pub mod maps;
+pub mod rt;
 pub mod run;
+pub mod sil;

@@ -1,0 +1,333 @@
+//! The UDP link to one peer: non-blocking receive of its datagrams (only from its address
+//! and sender id, in sequence order), the missing-input policy, silence detection, and
+//! sending our outputs. Buffers are allocated once, when the link is made.
+
+use crate::protocol::{self, Counters, Drop, FLAG_SAFE_STATE, MAX_DATAGRAM, Receiver};
+use crate::signals::{Missing, SignalMap};
+use serde::Serialize;
+use std::io;
+use std::net::{SocketAddr, UdpSocket};
+use std::time::{Duration, Instant};
+
+/// How received values are taken up.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Consume {
+    /// the newest datagram (free-running real-time peers: their clocks are their own)
+    Latest,
+    /// the newest datagram stamped at or before the current time (lockstep co-simulation:
+    /// a datagram from the peer's next step waits for ours)
+    UpToNow,
+}
+
+/// Datagrams received ahead of their time (lockstep), kept in a small ring.
+const PENDING: usize = 16;
+/// Consecutive out-of-order datagrams after which the peer is taken to have restarted.
+const RESTART_AFTER: u32 = 50;
+
+/// Counters and state of a link, for reports.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct LinkReport {
+    /// receive-side counters of the protocol layer
+    pub rx: Counters,
+    /// datagrams from an address other than the peer's (dropped)
+    pub wrong_peer: u64,
+    /// datagrams sent
+    pub sent: u64,
+    /// sends that failed (the OS refused; not retried)
+    pub send_errors: u64,
+    /// steps at which no fresh datagram was there (inputs held or extrapolated)
+    pub missing_steps: u64,
+    /// times the peer fell silent longer than the timeout (safe state entered)
+    pub timeouts: u64,
+    /// simulated time spent in the safe state \[s\]
+    pub safe_state_s: f64,
+    /// datagrams sent again while waiting for the peer in lockstep
+    pub retransmits: u64,
+    /// restarts of the peer detected (its sequence numbers began again)
+    pub peer_restarts: u64,
+}
+
+/// A link to one peer.
+#[derive(Debug)]
+pub struct Link {
+    socket: UdpSocket,
+    peer: SocketAddr,
+    rx: Receiver,
+    /// the signals
+    pub map: SignalMap,
+    inbuf: Vec<u8>,
+    outbuf: Vec<u8>,
+    outvals: Vec<f64>,
+    scratch: Vec<f64>,
+    pending: Vec<(f64, Vec<f64>)>,
+    pending_head: usize,
+    pending_len: usize,
+    last: Vec<f64>,
+    prev: Vec<f64>,
+    t_last: f64,
+    t_prev: f64,
+    received: u32,
+    fresh: bool,
+    last_rx: Instant,
+    seq_out: u64,
+    last_len: usize,
+    stale_run: u32,
+    report: LinkReport,
+    consume: Consume,
+}
+
+impl Link {
+    /// Binds `bind` and links to `peer` with the signals `map`.
+    pub fn new(bind: SocketAddr, peer: SocketAddr, map: SignalMap, consume: Consume) -> io::Result<Self> {
+        let socket = UdpSocket::bind(bind)?;
+        socket.set_nonblocking(true)?;
+        let n_in = map.inputs.len();
+        let n_out = map.outputs.len();
+        Ok(Self {
+            socket,
+            peer,
+            rx: Receiver::new(map.link.peer_id, n_in),
+            inbuf: vec![0; MAX_DATAGRAM + 1],
+            outbuf: vec![0; MAX_DATAGRAM],
+            outvals: vec![0.0; n_out],
+            scratch: vec![0.0; n_in],
+            pending: (0..PENDING).map(|_| (0.0, vec![0.0; n_in])).collect(),
+            pending_head: 0,
+            pending_len: 0,
+            last: vec![f64::NAN; n_in],
+            prev: vec![f64::NAN; n_in],
+            t_last: f64::NAN,
+            t_prev: f64::NAN,
+            received: 0,
+            fresh: false,
+            last_rx: Instant::now(),
+            seq_out: 0,
+            last_len: 0,
+            stale_run: 0,
+            report: LinkReport::default(),
+            consume,
+            map,
+        })
+    }
+
+    /// The local address (to tell a peer where to send).
+    pub fn local_addr(&self) -> io::Result<SocketAddr> {
+        self.socket.local_addr()
+    }
+
+    /// Reads every datagram waiting on the socket (at most 256 per call); returns how many
+    /// were accepted. Never blocks, never fails: what cannot be read is counted.
+    pub fn poll(&mut self) -> usize {
+        let mut accepted = 0;
+        for _ in 0..256 {
+            match self.socket.recv_from(&mut self.inbuf) {
+                Ok((len, from)) => {
+                    if from != self.peer {
+                        self.report.wrong_peer += 1;
+                        continue;
+                    }
+                    match self.rx.accept(&self.inbuf[..len], &mut self.scratch) {
+                        Ok(h) => {
+                            accepted += 1;
+                            self.stale_run = 0;
+                            self.last_rx = Instant::now();
+                            self.push_pending(h.time);
+                        }
+                        Err(Drop::OutOfOrder) => {
+                            // a peer that restarted numbers from 0 again: after a run of
+                            // "old" datagrams, start over with its numbering
+                            self.stale_run += 1;
+                            if self.stale_run >= RESTART_AFTER {
+                                self.rx.reset();
+                                self.stale_run = 0;
+                                self.report.peer_restarts += 1;
+                            }
+                        }
+                        Err(_) => {}
+                    }
+                }
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
+                // ICMP port unreachable and the like: the peer is not there yet
+                Err(_) => break,
+            }
+        }
+        accepted
+    }
+
+    fn push_pending(&mut self, time: f64) {
+        if self.pending_len == PENDING {
+            // full: the oldest is taken up now (it is older than what follows)
+            self.take_oldest();
+        }
+        let i = (self.pending_head + self.pending_len) % PENDING;
+        self.pending[i].0 = time;
+        self.pending[i].1.copy_from_slice(&self.scratch);
+        self.pending_len += 1;
+    }
+
+    fn take_oldest(&mut self) {
+        let i = self.pending_head;
+        std::mem::swap(&mut self.prev, &mut self.last);
+        self.t_prev = self.t_last;
+        self.last.copy_from_slice(&self.pending[i].1);
+        self.t_last = self.pending[i].0;
+        self.received = self.received.saturating_add(1);
+        self.fresh = true;
+        self.pending_head = (self.pending_head + 1) % PENDING;
+        self.pending_len -= 1;
+    }
+
+    /// Takes up the received datagrams due at simulated time `t` (all, or those stamped at
+    /// or before `t`, by the link's [`Consume`] mode); returns whether a fresh one came.
+    pub fn take_up(&mut self, t: f64) -> bool {
+        self.fresh = false;
+        while self.pending_len > 0 {
+            let due = match self.consume {
+                Consume::Latest => true,
+                Consume::UpToNow => self.pending[self.pending_head].0 <= t + 1e-9,
+            };
+            if !due {
+                break;
+            }
+            self.take_oldest();
+        }
+        if !self.fresh && self.received > 0 {
+            self.report.missing_steps += 1;
+        }
+        self.fresh
+    }
+
+    /// Whether anything has been received yet.
+    pub fn has_values(&self) -> bool {
+        self.received > 0
+    }
+
+    /// Input `i` at simulated time `t` by the missing-input policy (NaN before anything came).
+    #[inline]
+    pub fn value(&self, i: usize, t: f64) -> f64 {
+        let v = self.last[i];
+        match self.map.link.missing {
+            Missing::Hold => v,
+            Missing::Extrapolate => {
+                if self.received < 2
+                    || self.t_last <= self.t_prev
+                    || self.t_last.is_nan()
+                    || !self.prev[i].is_finite()
+                    || !v.is_finite()
+                {
+                    return v;
+                }
+                let dt = (t - self.t_last).clamp(0.0, self.map.link.timeout);
+                v + dt * (v - self.prev[i]) / (self.t_last - self.t_prev)
+            }
+        }
+    }
+
+    /// Whether the peer has been silent longer than the timeout (wall clock).
+    pub fn silent(&self, now: Instant) -> bool {
+        now.duration_since(self.last_rx) > Duration::from_secs_f64(self.map.link.timeout)
+    }
+
+    /// Restarts the silence clock (at the start of a run).
+    pub fn restart_clock(&mut self) {
+        self.last_rx = Instant::now();
+    }
+
+    /// Newest time stamp taken up or pending (NaN: none).
+    pub fn newest_stamp(&self) -> f64 {
+        if self.pending_len > 0 {
+            self.pending[(self.pending_head + self.pending_len - 1) % PENDING].0
+        } else {
+            self.t_last
+        }
+    }
+
+    /// Sends the mapped outputs from the model's output row `row` at simulated time `t`.
+    pub fn send(&mut self, t: f64, row: &[f64], safe: bool) {
+        for (v, &c) in self.outvals.iter_mut().zip(&self.map.outputs) {
+            *v = row[c];
+        }
+        let flags = if safe { FLAG_SAFE_STATE } else { 0 };
+        match protocol::encode(self.map.link.sender_id, self.seq_out, t, flags, &self.outvals, &mut self.outbuf) {
+            Ok(len) => {
+                self.last_len = len;
+                self.seq_out += 1;
+                self.transmit(len);
+            }
+            Err(_) => self.report.send_errors += 1,
+        }
+    }
+
+    fn transmit(&mut self, len: usize) {
+        match self.socket.send_to(&self.outbuf[..len], self.peer) {
+            Ok(_) => self.report.sent += 1,
+            Err(_) => self.report.send_errors += 1,
+        }
+    }
+
+    /// Sends the last datagram again (same sequence number: the peer drops it as a
+    /// duplicate if the first one arrived).
+    pub fn resend(&mut self) {
+        if self.last_len > 0 {
+            self.report.retransmits += 1;
+            self.transmit(self.last_len);
+        }
+    }
+
+    /// Waits (blocking up to `max`) until a datagram stamped at or after `t_needed` has been
+    /// received, resending our last datagram every `retransmit` while waiting (lockstep
+    /// co-simulation over a lossy link); returns whether it came.
+    pub fn wait_for(&mut self, t_needed: f64, retransmit: Duration, max: Duration) -> bool {
+        let start = Instant::now();
+        let mut last_send = start;
+        loop {
+            self.poll();
+            let newest = self.newest_stamp();
+            if newest.is_finite() && newest >= t_needed - 1e-9 {
+                return true;
+            }
+            let now = Instant::now();
+            if now.duration_since(start) >= max {
+                return false;
+            }
+            if now.duration_since(last_send) >= retransmit {
+                self.resend();
+                last_send = now;
+            }
+            let wait = retransmit.saturating_sub(now.duration_since(last_send)).min(max - now.duration_since(start));
+            wait_readable(&self.socket, wait);
+        }
+    }
+
+    /// Notes time spent in the safe state and a timeout.
+    pub fn note_safe(&mut self, dt: f64, entered: bool) {
+        self.report.safe_state_s += dt;
+        if entered {
+            self.report.timeouts += 1;
+        }
+    }
+
+    /// Counters.
+    pub fn report(&self) -> LinkReport {
+        LinkReport { rx: *self.rx.counters(), ..self.report }
+    }
+}
+
+/// Blocks until `socket` is readable or `timeout` passes.
+fn wait_readable(socket: &UdpSocket, timeout: Duration) {
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        let mut fds = libc::pollfd { fd: socket.as_raw_fd(), events: libc::POLLIN, revents: 0 };
+        let ms = timeout.as_millis().clamp(1, i32::MAX as u128) as i32;
+        // SAFETY: one valid pollfd for a socket we own, for the duration of the call.
+        unsafe {
+            libc::poll(&mut fds, 1, ms);
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = socket;
+        std::thread::sleep(timeout.min(Duration::from_millis(1)));
+    }
+}

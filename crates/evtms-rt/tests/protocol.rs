@@ -1,0 +1,550 @@
+//! Tests of the X-in-the-loop datagram: round trips, the byte layout, every malformed case,
+//! the receive-side filter, and fuzzing of decode and accept with random and mutated bytes.
+
+use evtms_rt::protocol::{
+    Counters, DecodeError, Drop, EncodeError, FLAG_SAFE_STATE, HEADER_LEN, Header, MAGIC, MAX_DATAGRAM, MAX_SIGNALS,
+    Receiver, Sender, VERSION, decode_header, decode_values, encode,
+};
+use proptest::prelude::*;
+
+/// Encode into a fresh buffer of exactly the datagram length.
+fn datagram(sender: u32, seq: u64, time: f64, flags: u16, values: &[f64]) -> Vec<u8> {
+    let mut buf = vec![0u8; MAX_DATAGRAM];
+    let n = encode(sender, seq, time, flags, values, &mut buf).expect("encodable");
+    buf.truncate(n);
+    buf
+}
+
+fn decode_all(buf: &[u8]) -> Result<(Header, Vec<f64>), DecodeError> {
+    let h = decode_header(buf)?;
+    let mut out = vec![0.0; usize::from(h.count)];
+    decode_values(buf, &h, &mut out)?;
+    Ok((h, out))
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn assert_balanced(c: &Counters) {
+    assert_eq!(c.received, c.accepted + c.dropped(), "{c:?}");
+}
+
+// ---------------------------------------------------------------- round trip and layout
+
+#[test]
+fn round_trip_preserves_header_and_value_bits() {
+    let values = [
+        0.0,
+        -0.0,
+        1.0,
+        -1.5e300,
+        f64::MIN_POSITIVE,
+        f64::from_bits(1),                      // smallest subnormal
+        -f64::from_bits(0x000f_ffff_ffff_ffff), // largest subnormal, negative
+        f64::MAX,
+        f64::EPSILON,
+        std::f64::consts::PI,
+    ];
+    let buf = datagram(0xdead_beef, u64::MAX - 1, 1234.5678, FLAG_SAFE_STATE, &values);
+    assert_eq!(buf.len(), HEADER_LEN + 8 * values.len());
+    let (h, out) = decode_all(&buf).unwrap();
+    assert_eq!(
+        h,
+        Header {
+            version: VERSION,
+            flags: FLAG_SAFE_STATE,
+            sender: 0xdead_beef,
+            count: values.len() as u16,
+            seq: u64::MAX - 1,
+            time: 1234.5678
+        }
+    );
+    assert!(h.safe_state());
+    assert_eq!(h.datagram_len(), buf.len());
+    assert_eq!(bits(&out), bits(&values));
+    assert!(out[1].is_sign_negative());
+}
+
+#[test]
+fn non_finite_values_are_carried_not_rejected() {
+    let nan_with_payload = f64::from_bits(0x7ff8_0000_dead_beef);
+    let values = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, nan_with_payload, -f64::NAN];
+    let (_, out) = decode_all(&datagram(1, 0, 0.0, 0, &values)).unwrap();
+    assert!(out[0].is_nan());
+    assert_eq!(out[1], f64::INFINITY);
+    assert_eq!(out[2], f64::NEG_INFINITY);
+    // the bytes are copied, not computed on: quiet NaN payloads survive
+    assert_eq!(bits(&out), bits(&values));
+}
+
+#[test]
+fn round_trip_without_values_and_at_the_maximum() {
+    let buf = datagram(3, 0, -5.0, 0, &[]);
+    assert_eq!(buf.len(), HEADER_LEN);
+    let (h, out) = decode_all(&buf).unwrap();
+    assert_eq!((h.count, h.time, out.len()), (0, -5.0, 0));
+
+    let values: Vec<f64> = (0..MAX_SIGNALS).map(|i| i as f64 * 0.5 - 7.0).collect();
+    let buf = datagram(3, 1, 0.001, 0, &values);
+    assert_eq!(buf.len(), MAX_DATAGRAM);
+    let (h, out) = decode_all(&buf).unwrap();
+    assert_eq!(usize::from(h.count), MAX_SIGNALS);
+    assert_eq!(bits(&out), bits(&values));
+}
+
+#[test]
+fn header_fields_sit_at_the_documented_offsets() {
+    let buf = datagram(0x0403_0201, 0x0807_0605_0403_0201, 2.0, 0xa001, &[-2.0]);
+    assert_eq!(&buf[0..4], &MAGIC);
+    assert_eq!(&buf[0..4], b"EVTM");
+    assert_eq!(&buf[4..6], &[1, 0]);
+    assert_eq!(&buf[6..8], &[0x01, 0xa0]);
+    assert_eq!(&buf[8..12], &[1, 2, 3, 4]);
+    assert_eq!(&buf[12..14], &[1, 0]);
+    assert_eq!(&buf[14..16], &[0, 0]);
+    assert_eq!(&buf[16..24], &[1, 2, 3, 4, 5, 6, 7, 8]);
+    assert_eq!(&buf[24..32], &2.0f64.to_le_bytes());
+    assert_eq!(&buf[32..40], &(-2.0f64).to_le_bytes());
+}
+
+/// The hex dump in docs/xil-protocol.md, byte for byte.
+#[test]
+fn hex_dump_in_the_docs_matches() {
+    let doc = "45 56 54 4d 01 00 00 00 02 00 00 00 02 00 00 00
+               7d 00 00 00 00 00 00 00 00 00 00 00 00 00 c0 3f
+               00 00 00 00 00 a8 72 40 00 00 00 00 00 10 5e c0";
+    let expected: Vec<u8> = doc.split_whitespace().map(|b| u8::from_str_radix(b, 16).unwrap()).collect();
+    assert_eq!(datagram(2, 125, 0.125, 0, &[298.5, -120.25]), expected);
+}
+
+#[test]
+fn encode_checks_count_time_and_buffer() {
+    let mut buf = [0u8; MAX_DATAGRAM + 8];
+    let too_many = [0.0; MAX_SIGNALS + 1];
+    assert_eq!(encode(1, 0, 0.0, 0, &too_many, &mut buf), Err(EncodeError::TooManySignals { count: MAX_SIGNALS + 1 }));
+    for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert_eq!(encode(1, 0, t, 0, &[1.0], &mut buf), Err(EncodeError::NonFiniteTime));
+    }
+    let mut small = [0xffu8; 47];
+    assert_eq!(
+        encode(1, 0, 0.0, 0, &[1.0, 2.0], &mut small),
+        Err(EncodeError::BufferTooSmall { needed: 48, available: 47 })
+    );
+    assert!(small.iter().all(|&b| b == 0xff), "nothing written on error");
+}
+
+#[test]
+fn encode_leaves_the_rest_of_the_buffer_alone() {
+    let mut buf = [0xaau8; 64];
+    assert_eq!(encode(1, 0, 0.0, 0, &[1.0], &mut buf), Ok(40));
+    assert!(buf[40..].iter().all(|&b| b == 0xaa));
+}
+
+// ---------------------------------------------------------------- malformed datagrams
+
+fn valid() -> Vec<u8> {
+    datagram(7, 10, 1.0, 0, &[1.0, 2.0, 3.0])
+}
+
+#[test]
+fn empty_and_shorter_than_header_are_short() {
+    assert_eq!(decode_header(&[]), Err(DecodeError::Short { len: 0 }));
+    let buf = valid();
+    for len in [1, 4, 8, 16, HEADER_LEN - 1] {
+        assert_eq!(decode_header(&buf[..len]), Err(DecodeError::Short { len }));
+    }
+}
+
+#[test]
+fn fewer_values_than_declared_is_a_length_mismatch() {
+    let buf = valid();
+    for len in [HEADER_LEN, HEADER_LEN + 8, buf.len() - 1] {
+        assert_eq!(decode_header(&buf[..len]), Err(DecodeError::LengthMismatch { declared: buf.len(), len }));
+    }
+}
+
+#[test]
+fn more_bytes_than_declared_is_a_length_mismatch() {
+    let mut buf = valid();
+    let declared = buf.len();
+    buf.push(0);
+    assert_eq!(decode_header(&buf), Err(DecodeError::LengthMismatch { declared, len: declared + 1 }));
+    buf.extend_from_slice(&[0; 7]);
+    assert_eq!(decode_header(&buf), Err(DecodeError::LengthMismatch { declared, len: declared + 8 }));
+}
+
+#[test]
+fn longer_than_max_datagram_is_oversized() {
+    let mut buf = datagram(7, 0, 0.0, 0, &[0.0; MAX_SIGNALS]);
+    assert!(decode_header(&buf).is_ok());
+    buf.push(0);
+    assert_eq!(decode_header(&buf), Err(DecodeError::Oversized { len: MAX_DATAGRAM + 1 }));
+    // oversized is checked before anything else, even for foreign traffic
+    assert_eq!(decode_header(&[0u8; 9000]), Err(DecodeError::Oversized { len: 9000 }));
+}
+
+#[test]
+fn bad_magic_is_rejected() {
+    for i in 0..4 {
+        let mut buf = valid();
+        buf[i] ^= 0x20; // "evtm" in another case is still foreign
+        assert_eq!(decode_header(&buf), Err(DecodeError::BadMagic));
+    }
+}
+
+#[test]
+fn other_versions_are_rejected() {
+    for found in [0u16, 2, 0x0100, u16::MAX] {
+        let mut buf = valid();
+        buf[4..6].copy_from_slice(&found.to_le_bytes());
+        assert_eq!(decode_header(&buf), Err(DecodeError::BadVersion { found }));
+    }
+}
+
+#[test]
+fn count_above_max_signals_is_rejected() {
+    for count in [MAX_SIGNALS as u16 + 1, 1000, u16::MAX] {
+        let mut buf = valid();
+        buf[12..14].copy_from_slice(&count.to_le_bytes());
+        assert_eq!(decode_header(&buf), Err(DecodeError::TooManySignals { count: usize::from(count) }));
+    }
+}
+
+#[test]
+fn non_finite_time_is_rejected() {
+    for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::from_bits(0x7ff0_0000_0000_0001)] {
+        let mut buf = valid();
+        buf[24..32].copy_from_slice(&t.to_le_bytes());
+        assert_eq!(decode_header(&buf), Err(DecodeError::NonFiniteTime));
+    }
+}
+
+#[test]
+fn undefined_flags_and_reserved_are_ignored() {
+    let mut buf = datagram(7, 0, 0.0, 0xfffe, &[1.0]);
+    buf[14..16].copy_from_slice(&0xbeefu16.to_le_bytes());
+    let h = decode_header(&buf).unwrap();
+    assert_eq!(h.flags, 0xfffe);
+    assert!(!h.safe_state());
+}
+
+#[test]
+fn decode_values_checks_lengths_instead_of_panicking() {
+    let buf = valid();
+    let h = decode_header(&buf).unwrap();
+    let mut out = [9.0; 2];
+    assert_eq!(decode_values(&buf, &h, &mut out), Err(DecodeError::OutputLength { expected: 3, found: 2 }));
+    assert_eq!(out, [9.0; 2]);
+    let mut out = [0.0; 3];
+    // a header that does not belong to the buffer
+    let forged = Header { count: 200, ..h };
+    assert_eq!(
+        decode_values(&buf, &forged, &mut out),
+        Err(DecodeError::LengthMismatch { declared: HEADER_LEN + 1600, len: buf.len() })
+    );
+    let forged = Header { count: u16::MAX, ..h };
+    assert_eq!(
+        decode_values(&buf, &forged, &mut out),
+        Err(DecodeError::TooManySignals { count: usize::from(u16::MAX) })
+    );
+    assert_eq!(decode_values(&buf[..HEADER_LEN], &h, &mut out).map_err(|_| ()), Err(()));
+    assert_eq!(decode_values(&buf, &h, &mut out), Ok(()));
+    assert_eq!(out, [1.0, 2.0, 3.0]);
+}
+
+// ---------------------------------------------------------------- receiver
+
+#[test]
+fn receiver_accepts_an_in_order_stream() {
+    let mut rx = Receiver::new(7, 2);
+    let mut out = [0.0; 2];
+    assert_eq!(rx.last_seq(), None);
+    for seq in 0..5 {
+        let h = rx.accept(&datagram(7, seq, seq as f64 * 1e-3, 0, &[seq as f64, -1.0]), &mut out).unwrap();
+        assert_eq!(h.seq, seq);
+        assert_eq!(out, [seq as f64, -1.0]);
+    }
+    assert_eq!(rx.last_seq(), Some(4));
+    assert_eq!(*rx.counters(), Counters { received: 5, accepted: 5, ..Counters::default() });
+}
+
+#[test]
+fn receiver_drops_wrong_sender() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [5.0];
+    assert_eq!(rx.accept(&datagram(8, 0, 0.0, 0, &[1.0]), &mut out), Err(Drop::WrongSender));
+    assert_eq!(out, [5.0], "out untouched on drop");
+    assert_eq!(rx.last_seq(), None, "a foreign datagram does not advance the sequence");
+    assert_eq!(*rx.counters(), Counters { received: 1, wrong_sender: 1, ..Counters::default() });
+}
+
+#[test]
+fn receiver_drops_wrong_count() {
+    let mut rx = Receiver::new(7, 2);
+    let mut out = [0.0; 2];
+    assert_eq!(rx.accept(&datagram(7, 0, 0.0, 0, &[1.0]), &mut out), Err(Drop::WrongCount));
+    assert_eq!(rx.accept(&datagram(7, 1, 0.0, 0, &[1.0, 2.0, 3.0]), &mut out), Err(Drop::WrongCount));
+    assert_eq!(*rx.counters(), Counters { received: 2, wrong_count: 2, ..Counters::default() });
+}
+
+#[test]
+fn receiver_sorts_decode_errors_into_counters() {
+    let mut rx = Receiver::new(7, 3);
+    let mut out = [0.0; 3];
+    let good = valid();
+    let mut bad_version = good.clone();
+    bad_version[4] = 2;
+    let mut bad_time = good.clone();
+    bad_time[24..32].copy_from_slice(&f64::NAN.to_le_bytes());
+    assert_eq!(rx.accept(&[], &mut out), Err(Drop::Malformed));
+    assert_eq!(rx.accept(&good[..20], &mut out), Err(Drop::Malformed));
+    assert_eq!(rx.accept(&good[..good.len() - 8], &mut out), Err(Drop::Malformed));
+    assert_eq!(rx.accept(b"GET / HTTP/1.1\r\nHost: rig\r\n\r\n....", &mut out), Err(Drop::Malformed));
+    assert_eq!(rx.accept(&bad_time, &mut out), Err(Drop::Malformed));
+    assert_eq!(rx.accept(&bad_version, &mut out), Err(Drop::WrongVersion));
+    assert_eq!(rx.accept(&[0u8; MAX_DATAGRAM + 1], &mut out), Err(Drop::Oversized));
+    assert_eq!(
+        *rx.counters(),
+        Counters { received: 7, malformed: 5, wrong_version: 1, oversized: 1, ..Counters::default() }
+    );
+    assert!(rx.accept(&good, &mut out).is_ok());
+}
+
+#[test]
+fn receiver_drops_duplicates_and_out_of_order() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [0.0];
+    assert!(rx.accept(&datagram(7, 10, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert_eq!(rx.accept(&datagram(7, 10, 0.0, 0, &[2.0]), &mut out), Err(Drop::Duplicate));
+    assert_eq!(rx.accept(&datagram(7, 9, 0.0, 0, &[3.0]), &mut out), Err(Drop::OutOfOrder));
+    assert_eq!(rx.accept(&datagram(7, 0, 0.0, 0, &[4.0]), &mut out), Err(Drop::OutOfOrder));
+    assert_eq!(out, [1.0]);
+    assert!(rx.accept(&datagram(7, 11, 0.0, 0, &[5.0]), &mut out).is_ok());
+    assert_eq!(out, [5.0]);
+    assert_eq!(
+        *rx.counters(),
+        Counters { received: 5, accepted: 2, duplicates: 1, out_of_order: 2, ..Counters::default() }
+    );
+}
+
+#[test]
+fn receiver_accepts_a_gap_and_counts_the_lost() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [0.0];
+    // the first datagram may have any sequence number: the peer may have started before us
+    assert!(rx.accept(&datagram(7, 100, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert_eq!(rx.counters().lost, 0);
+    assert!(rx.accept(&datagram(7, 101, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert!(rx.accept(&datagram(7, 105, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert_eq!(rx.counters().lost, 3);
+    // a late one of the gap is out of order (and stays counted as lost)
+    assert_eq!(rx.accept(&datagram(7, 103, 0.0, 0, &[1.0]), &mut out), Err(Drop::OutOfOrder));
+    assert!(rx.accept(&datagram(7, u64::MAX, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert_eq!(rx.counters().lost, 3 + (u64::MAX - 105 - 1));
+    assert_eq!(rx.accept(&datagram(7, u64::MAX, 0.0, 0, &[1.0]), &mut out), Err(Drop::Duplicate));
+    assert_balanced(rx.counters());
+}
+
+#[test]
+fn reset_forgets_the_sequence_and_keeps_the_counters() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [0.0];
+    let mut tx = Sender::new(7);
+    let mut buf = [0u8; MAX_DATAGRAM];
+    for _ in 0..3 {
+        let n = tx.encode(0.0, 0, &[1.0], &mut buf).unwrap();
+        assert!(rx.accept(&buf[..n], &mut out).is_ok());
+    }
+    // the peer restarts: its sequence starts again at 0 and is dropped until reset
+    let mut tx = Sender::new(7);
+    let n = tx.encode(0.0, 0, &[2.0], &mut buf).unwrap();
+    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::OutOfOrder));
+    let before = *rx.counters();
+    rx.reset();
+    assert_eq!(rx.last_seq(), None);
+    assert_eq!(*rx.counters(), before);
+    assert_eq!(rx.accept(&buf[..n], &mut out).map(|h| h.seq), Ok(0));
+    assert_eq!(out, [2.0]);
+    assert_eq!(*rx.counters(), Counters { received: 5, accepted: 4, out_of_order: 1, ..Counters::default() });
+}
+
+#[test]
+fn counters_serialize_with_their_field_names() {
+    fn assert_serialize<T: serde::Serialize>(_: &T) {}
+    let rx = Receiver::new(1, 0);
+    assert_serialize(rx.counters());
+    assert_eq!((rx.expected_sender(), rx.expected_count()), (1, 0));
+}
+
+#[test]
+#[should_panic(expected = "output slice length")]
+fn accept_with_a_wrong_output_length_panics_before_reading() {
+    let mut rx = Receiver::new(7, 2);
+    let _ = rx.accept(&[], &mut [0.0; 3]);
+}
+
+// ---------------------------------------------------------------- fuzzing
+
+/// A valid datagram from one of a few senders with a few value counts.
+fn arb_valid() -> impl Strategy<Value = Vec<u8>> {
+    (0u32..3, 0u64..40, -1e3f64..1e3, any::<u16>(), prop::collection::vec(any::<u64>(), 0..5)).prop_map(
+        |(sender, seq, time, flags, raw)| {
+            let values: Vec<f64> = raw.into_iter().map(f64::from_bits).collect();
+            datagram(sender, seq, time, flags, &values)
+        },
+    )
+}
+
+#[derive(Debug, Clone)]
+enum Mutation {
+    None,
+    Flip { at: usize, mask: u8 },
+    Truncate { len: usize },
+    Extend { bytes: Vec<u8> },
+    SetU16 { at: usize, value: u16 },
+}
+
+fn arb_mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        2 => Just(Mutation::None),
+        4 => (0usize..80, 1u8..=255).prop_map(|(at, mask)| Mutation::Flip { at, mask }),
+        2 => (0usize..80).prop_map(|len| Mutation::Truncate { len }),
+        1 => prop::collection::vec(any::<u8>(), 1..16).prop_map(|bytes| Mutation::Extend { bytes }),
+        2 => (prop::sample::select(vec![4usize, 6, 12, 14]), any::<u16>())
+            .prop_map(|(at, value)| Mutation::SetU16 { at, value }),
+    ]
+}
+
+fn mutate(mut buf: Vec<u8>, m: &Mutation) -> Vec<u8> {
+    match m {
+        Mutation::None => {}
+        Mutation::Flip { at, mask } => {
+            if let Some(b) = buf.get_mut(*at) {
+                *b ^= mask;
+            }
+        }
+        Mutation::Truncate { len } => buf.truncate(*len),
+        Mutation::Extend { bytes } => buf.extend_from_slice(bytes),
+        Mutation::SetU16 { at, value } => {
+            if let Some(s) = buf.get_mut(*at..*at + 2) {
+                s.copy_from_slice(&value.to_le_bytes());
+            }
+        }
+    }
+    buf
+}
+
+/// Feed everything to the free functions and to receivers; check what holds for any input.
+fn exercise(rxs: &mut [(Receiver, Vec<f64>)], buf: &[u8]) {
+    match decode_header(buf) {
+        Ok(h) => {
+            assert_eq!(h.version, VERSION);
+            assert!(usize::from(h.count) <= MAX_SIGNALS);
+            assert_eq!(h.datagram_len(), buf.len());
+            assert!(h.time.is_finite());
+            let mut out = vec![0.0; usize::from(h.count)];
+            assert_eq!(decode_values(buf, &h, &mut out), Ok(()));
+            let mut wrong = vec![0.0; usize::from(h.count) + 1];
+            assert!(decode_values(buf, &h, &mut wrong).is_err());
+        }
+        Err(e) => {
+            let forged = Header { version: 1, flags: 0, sender: 0, count: 3, seq: 0, time: 0.0 };
+            let mut out = [0.0; 3];
+            if buf.len() != HEADER_LEN + 24 {
+                assert!(decode_values(buf, &forged, &mut out).is_err());
+            }
+            let _ = e.to_string();
+        }
+    }
+    for (rx, out) in rxs.iter_mut() {
+        let before = rx.last_seq();
+        match rx.accept(buf, out) {
+            Ok(h) => {
+                assert_eq!(h.sender, rx.expected_sender());
+                assert_eq!(usize::from(h.count), rx.expected_count());
+                assert!(before.is_none_or(|last| h.seq > last));
+                assert_eq!(rx.last_seq(), Some(h.seq));
+            }
+            Err(_) => assert_eq!(rx.last_seq(), before),
+        }
+        assert_balanced(rx.counters());
+    }
+}
+
+fn receivers() -> Vec<(Receiver, Vec<f64>)> {
+    let mut v = Vec::new();
+    for sender in 0..2 {
+        for count in [0usize, 2, 4] {
+            v.push((Receiver::new(sender, count), vec![0.0; count]));
+        }
+    }
+    v
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic_and_counters_balance(
+        packets in prop::collection::vec(prop::collection::vec(any::<u8>(), 0..2 * MAX_DATAGRAM), 1..4),
+    ) {
+        let mut rxs = receivers();
+        for p in &packets {
+            exercise(&mut rxs, p);
+        }
+        for (rx, _) in &rxs {
+            prop_assert_eq!(rx.counters().received, packets.len() as u64);
+        }
+    }
+
+    #[test]
+    fn random_bytes_behind_a_valid_magic_never_panic(
+        tail in prop::collection::vec(any::<u8>(), 0..120),
+        version_ok in any::<bool>(),
+    ) {
+        let mut buf = MAGIC.to_vec();
+        if version_ok {
+            buf.extend_from_slice(&VERSION.to_le_bytes());
+        }
+        buf.extend_from_slice(&tail);
+        exercise(&mut receivers(), &buf);
+    }
+
+    #[test]
+    fn mutated_datagrams_never_panic_and_counters_balance(
+        stream in prop::collection::vec((arb_valid(), arb_mutation()), 1..24),
+    ) {
+        let mut rxs = receivers();
+        for (buf, m) in &stream {
+            exercise(&mut rxs, &mutate(buf.clone(), m));
+        }
+        for (rx, _) in &rxs {
+            let c = rx.counters();
+            prop_assert_eq!(c.received, stream.len() as u64);
+            prop_assert_eq!(c.received, c.accepted + c.dropped());
+        }
+    }
+
+    #[test]
+    fn round_trip_random(
+        sender in any::<u32>(),
+        seq in any::<u64>(),
+        time in any::<f64>().prop_filter("finite", |t| t.is_finite()),
+        flags in any::<u16>(),
+        raw in prop::collection::vec(any::<u64>(), 0..=MAX_SIGNALS),
+    ) {
+        let values: Vec<f64> = raw.iter().copied().map(f64::from_bits).collect();
+        let buf = datagram(sender, seq, time, flags, &values);
+        let (h, out) = decode_all(&buf).unwrap();
+        prop_assert_eq!((h.sender, h.seq, h.flags, usize::from(h.count)), (sender, seq, flags, values.len()));
+        prop_assert_eq!(h.time.to_bits(), time.to_bits());
+        for (a, b) in out.iter().zip(&values) {
+            if b.is_nan() {
+                prop_assert!(a.is_nan());
+            } else {
+                prop_assert_eq!(a.to_bits(), b.to_bits());
+            }
+        }
+    }
+}
