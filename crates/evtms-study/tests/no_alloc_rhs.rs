@@ -74,3 +74,25 @@ fn coupled_model_steps_without_allocating() {
         assert_eq!(count(|| _ = m.enter_interval(600.0)), 0, "{name}: enter_interval allocated");
     }
 }
+
+#[test]
+fn fixed_steps_do_not_allocate_even_during_a_jacobian_refresh() {
+    use evtms_solve::{FixedOptions, FixedStepper};
+    let vehicle = evtms_io::vehicle::VehicleConfig::builtin();
+    let cycle = evtms_io::cycles::builtin_cycle("wltc").unwrap();
+    let l = evtms_io::layouts::load_layout("B3", None).unwrap().layout;
+    let (mut m, mut x) = evtms_study::run::build(&l, &vehicle, &cycle, &Default::default());
+    m.enter_interval(600.0);
+    // a short refresh period: the counted steps cover colour evaluations and refactorisations
+    let mut st = FixedStepper::new(&m, FixedOptions { jacobian_period: 20, ..FixedOptions::default() });
+    st.prepare(&m, 600.0, &x).unwrap();
+    let mut t = 600.0;
+    let n = count(|| {
+        for _ in 0..200 {
+            assert!(st.step(&m, t, &mut x));
+            t += 1e-3;
+        }
+    });
+    assert_eq!(n, 0, "fixed steps allocated");
+    assert!(st.stats().factorizations >= 9, "refreshes happened: {:?}", st.stats());
+}
