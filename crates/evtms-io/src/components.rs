@@ -38,6 +38,11 @@ use std::path::Path;
 
 const BUILTIN: &str = include_str!("../../../resources/components.toml");
 
+/// Text of the built-in component library.
+pub fn builtin_text() -> &'static str {
+    BUILTIN
+}
+
 /// Origin name of the built-in library in messages.
 pub const BUILTIN_ORIGIN: &str = "built-in components.toml";
 

@@ -96,16 +96,7 @@ pub fn parse_cycle_text(origin: &str, name: &str, text: &str) -> Result<DriveCyc
     let ig = find("grade_pct");
     let (mut time, mut speed, mut grade, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for rec in rdr.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-            let msg = match e.kind() {
-                csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
-                    format!("row has {len} fields, the header has {expected_len}")
-                }
-                _ => e.to_string(),
-            };
-            InputError::at(origin, line, msg)
-        })?;
+        let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
         let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
         let num = |i: usize, col: &str| -> Result<f64, InputError> {
             let s = rec.get(i).unwrap_or("");

@@ -60,3 +60,15 @@ pub fn key_line(text: &str, section: Option<&str>, key: &str) -> Option<usize> {
     }
     None
 }
+
+/// A CSV reader's error as an input error at its line.
+pub(crate) fn csv_record_error(origin: &str, e: &csv::Error) -> InputError {
+    let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+    let msg = match e.kind() {
+        csv::ErrorKind::UnequalLengths { expected_len, len, .. } => {
+            format!("row has {len} fields, the header has {expected_len}")
+        }
+        _ => e.to_string(),
+    };
+    InputError::at(origin, line, msg)
+}

@@ -21,6 +21,7 @@ pub mod maps;
 pub mod plot;
 pub mod points;
 pub mod signals;
+pub mod tms_inputs;
 pub mod vehicle;
 
 pub use error::InputError;

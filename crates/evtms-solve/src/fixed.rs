@@ -55,12 +55,19 @@ impl FixedStepper {
     /// matrix, after which a fresh Jacobian is under way, or a non-finite state).
     #[inline]
     pub fn step<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, x: &mut [f64]) -> bool {
+        self.step_by(sys, t, x, self.opts.step)
+    }
+
+    /// One step of size `h` (co-simulation: a communication step split into equal steps);
+    /// a new `h` refactorises the iteration matrix once.
+    #[inline]
+    pub fn step_by<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, x: &mut [f64], h: f64) -> bool {
         self.since_refresh += 1;
         if self.since_refresh >= self.opts.jacobian_period {
             self.since_refresh = 0;
             self.ros.begin_jacobian_refresh();
         }
-        self.ros.step_realtime(sys, t, x, self.opts.step, self.opts.with_ft)
+        self.ros.step_realtime(sys, t, x, h, self.opts.with_ft)
     }
 
     /// Starts a Jacobian refresh now (after a jump of the inputs or of a pump override).

@@ -58,6 +58,46 @@ impl Sink for NullSink {
     }
 }
 
+/// Sends the named columns (in the given order) to another sink; a name the rows lack is an
+/// error at `begin`.
+pub struct Select<'a, S: Sink + ?Sized> {
+    names: Vec<String>,
+    index: Vec<usize>,
+    row: Vec<f64>,
+    inner: &'a mut S,
+}
+
+impl<'a, S: Sink + ?Sized> Select<'a, S> {
+    /// Selects `names` of the rows for `inner`.
+    pub fn new(names: Vec<String>, inner: &'a mut S) -> Self {
+        Self { row: vec![0.0; names.len()], index: Vec::new(), names, inner }
+    }
+}
+
+impl<S: Sink + ?Sized> Sink for Select<'_, S> {
+    fn begin(&mut self, columns: &[String]) -> std::io::Result<()> {
+        self.index = self
+            .names
+            .iter()
+            .map(|n| {
+                columns.iter().position(|c| c == n).ok_or_else(|| {
+                    std::io::Error::new(std::io::ErrorKind::InvalidInput, format!("no output column `{n}`"))
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        self.inner.begin(&self.names)
+    }
+    fn record(&mut self, row: &[f64]) -> std::io::Result<()> {
+        for (v, &i) in self.row.iter_mut().zip(&self.index) {
+            *v = row[i];
+        }
+        self.inner.record(&self.row)
+    }
+    fn end(&mut self) -> std::io::Result<()> {
+        self.inner.end()
+    }
+}
+
 /// Sends rows to two sinks.
 pub struct Tee<'a, A: Sink + ?Sized, B: Sink + ?Sized>(pub &'a mut A, pub &'a mut B);
 

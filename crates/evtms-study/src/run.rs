@@ -9,7 +9,7 @@ use evtms_core::circuit::Layout;
 use evtms_core::cycle::DriveCycle;
 use evtms_core::system::{Observed, OdeSystem};
 use evtms_core::tms::TmsModel;
-use evtms_core::tms::coupled::{CoupledModel, Derating, Source};
+use evtms_core::tms::coupled::{CoupledModel, Derating, InputTable, Source};
 use evtms_core::tms::integral;
 use evtms_core::units::{c_to_k, lpm_to_m3s};
 use evtms_io::vehicle::VehicleConfig;
@@ -237,7 +237,35 @@ pub fn run(
         run_offline(&mut model, &mut x, &opts, &mut tee, |_| {})?
     };
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(layout, &model, cycle, &x0, &x, &ext, &report, wall, c);
+    let span = (cycle.name(), cycle.t_end() - cycle.t_start());
+    let summary = summarize(layout, &model, span, &x0, &x, &ext, &report, wall, c);
+    Ok(RunResult { summary, state: x, initial: x0, report })
+}
+
+/// Runs the TMS of `layout` alone on a table of inputs (heat powers, vehicle speed, ambient;
+/// linear between rows) named `name`, sending samples to `sink`: the reference of the FMU
+/// (part `tms`) and of any co-simulation that feeds the TMS from elsewhere.
+pub fn run_table(
+    layout: &Layout,
+    table: &InputTable,
+    name: &str,
+    c: &RunConditions,
+    sink: &mut dyn Sink,
+) -> Result<RunResult, RunError> {
+    let start = Instant::now();
+    let (t0, t_end) = (table.time[0], table.time[table.time.len() - 1]);
+    let mut c = *c;
+    c.ambient_c = evtms_core::units::k_to_c(table.rows[0].ambient);
+    let (mut model, x0) = build_with(layout, None, Source::Table(table.clone()), 0.0, &c);
+    let mut x = x0.clone();
+    let opts = RunOptions { t0, t_end, sample_dt: Some(1.0 / c.sample_hz), ros: c.ros };
+    let mut ext = ExtremaSink::default();
+    let report = {
+        let mut tee = Tee(sink, &mut ext);
+        run_offline(&mut model, &mut x, &opts, &mut tee, |_| {})?
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let summary = summarize(layout, &model, (name, t_end - t0), &x0, &x, &ext, &report, wall, &c);
     Ok(RunResult { summary, state: x, initial: x0, report })
 }
 
@@ -245,7 +273,7 @@ pub fn run(
 pub fn summarize(
     layout: &Layout,
     model: &CoupledModel,
-    cycle: &DriveCycle,
+    (input_name, duration): (&str, f64),
     x0: &[f64],
     x: &[f64],
     ext: &ExtremaSink,
@@ -257,7 +285,6 @@ pub fn summarize(
     let o = model.tms0();
     let i0 = o + tms.integrals();
     let get = |k: usize| x[i0 + k];
-    let duration = cycle.t_end() - cycle.t_start();
     let generated = get(integral::DRIVE_HEAT) + get(integral::PUMP);
     let stored = tms.stored_heat(&x[o..], &x0[o..]);
     let balance = generated - get(integral::RADIATOR) - get(integral::AMBIENT) - stored;
@@ -279,7 +306,7 @@ pub fn summarize(
     let s = report.stats;
     RunSummary {
         layout: layout.name.clone(),
-        cycle: cycle.name().to_string(),
+        cycle: input_name.to_string(),
         ambient_c: c.ambient_c,
         feasible,
         pump_power_mean_w: get(integral::PUMP) / duration,

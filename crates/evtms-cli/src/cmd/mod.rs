@@ -5,6 +5,7 @@ pub mod conditions;
 pub mod cycles;
 pub mod drive;
 pub mod fit_curve;
+pub mod fmu;
 pub mod hydraulics;
 pub mod layouts;
 pub mod maps;

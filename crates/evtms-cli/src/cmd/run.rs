@@ -4,13 +4,25 @@ use super::conditions::ConditionArgs;
 use crate::UsageError;
 use crate::output::{out_dir, write_json};
 use anyhow::Result;
+use evtms_core::cycle::DriveCycle;
+use evtms_core::tms::coupled::InputTable;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
 use evtms_io::plot::{Panel, Series, line_panels};
+use evtms_io::tms_inputs::{columns as tms_input_columns, load_tms_inputs};
+use evtms_io::vehicle::VehicleConfig;
 use evtms_io::vehicle::load_vehicle;
-use evtms_solve::sink::{MemorySink, Sink, Tee};
-use evtms_study::run::{RunSummary, run as run_coupled};
+use evtms_solve::sink::{MemorySink, Select, Sink, Tee};
+use evtms_study::run::{RunSummary, run as run_coupled, run_table};
+
+/// What drives the run.
+enum Input {
+    /// the drive model over a cycle
+    Cycle(DriveCycle, Box<VehicleConfig>),
+    /// a table of TMS inputs (and its name)
+    Table(InputTable, String),
+}
 use std::path::{Path, PathBuf};
 
 /// Run a layout over a cycle: coupled e-drive, coolant hydraulics and thermal network
@@ -20,8 +32,12 @@ pub struct Args {
     #[arg(long, value_name = "NAME|FILE")]
     layout: String,
     /// Driving cycle: a built-in name (see `evtms cycles`) or a CSV file `time_s,speed_kmh[,grade_pct]`
-    #[arg(long, value_name = "NAME|FILE")]
-    cycle: String,
+    #[arg(long, value_name = "NAME|FILE", required_unless_present = "inputs", conflicts_with = "inputs")]
+    cycle: Option<String>,
+    /// Instead of a cycle: a table of TMS inputs (CSV `time_s,motor_FL_heat_w,…,inverter_RR_heat_w,
+    /// speed_kmh[,ambient_c][,fan_cmd]`, as `--out` writes in tms_inputs.csv); the TMS runs alone
+    #[arg(long, value_name = "FILE")]
+    inputs: Option<PathBuf>,
     #[command(flatten)]
     conditions: ConditionArgs,
     /// Print the summary as one JSON object on stdout
@@ -48,29 +64,56 @@ pub fn run(a: Args) -> Result<()> {
     }
     cond.sample_hz = a.sample_hz;
     let layout = load_layout(&a.layout, a.conditions.components.as_deref())?.layout;
-    let cycle = load_cycle(&a.cycle)?;
-    let vehicle = load_vehicle(a.conditions.vehicle.as_deref())?;
+    let source = match (&a.cycle, &a.inputs) {
+        (Some(c), _) => Input::Cycle(load_cycle(c)?, Box::new(load_vehicle(a.conditions.vehicle.as_deref())?)),
+        (None, Some(p)) => Input::Table(load_tms_inputs(p, cond.ambient_c)?, p.display().to_string()),
+        (None, None) => return Err(UsageError("give --cycle NAME|FILE or --inputs FILE".into()).into()),
+    };
     let dir = a.out.as_deref().map(out_dir).transpose()?;
     let mut mem = MemorySink::default();
+    let go = |sink: &mut dyn Sink| match &source {
+        Input::Cycle(cycle, vehicle) => run_coupled(&layout, vehicle, cycle, &cond, sink),
+        Input::Table(table, name) => run_table(&layout, table, name, &cond, sink),
+    };
+    let mut written = Vec::new();
     let result = match &dir {
         Some(d) => {
             let mut csv = CsvSink::create(&d.join("timeseries.csv"), 1)?;
+            written.push("timeseries.csv".to_string());
+            // the TMS inputs of a cycle run, as a table for `--inputs` and for the FMU
+            let mut inputs_csv = match source {
+                Input::Cycle(..) => {
+                    written.push("tms_inputs.csv".to_string());
+                    Some(CsvSink::create(&d.join("tms_inputs.csv"), 1)?)
+                }
+                Input::Table(..) => None,
+            };
+            let mut null = evtms_solve::NullSink;
+            let inputs_sink: &mut dyn Sink = match inputs_csv.as_mut() {
+                Some(c) => c,
+                None => &mut null,
+            };
+            let mut select = Select::new(tms_input_columns(), inputs_sink);
             let r = if a.plot {
                 let mut tee = Tee(&mut csv, &mut mem);
-                run_coupled(&layout, &vehicle, &cycle, &cond, &mut tee)?
+                let mut tee2 = Tee(&mut tee, &mut select);
+                go(&mut tee2)?
             } else {
-                run_coupled(&layout, &vehicle, &cycle, &cond, &mut csv)?
+                let mut tee = Tee(&mut csv, &mut select);
+                go(&mut tee)?
             };
             csv.end()?;
+            if let Some(c) = inputs_csv.as_mut() {
+                c.end()?;
+            }
             r
         }
-        None => run_coupled(&layout, &vehicle, &cycle, &cond, &mut evtms_solve::NullSink)?,
+        None => go(&mut evtms_solve::NullSink)?,
     };
     let s = &result.summary;
-    let mut written = Vec::new();
     if let Some(d) = &dir {
         write_json(&d.join("summary.json"), s)?;
-        written.extend(["timeseries.csv".to_string(), "summary.json".to_string()]);
+        written.push("summary.json".to_string());
         if a.plot {
             written.extend(plot(d, &mem, s)?);
         }

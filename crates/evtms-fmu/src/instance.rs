@@ -1,0 +1,411 @@
+//! One FMU instance in safe Rust: the FMI state machine, get and set of reals, `doStep` with
+//! fixed internal steps. The C API (`fmi2`, `fmi3`) is a thin layer over this.
+
+use crate::FmuError;
+use crate::config::{Part, Setup};
+use crate::variables::{Causality, InputKind, OutputKind, ParamKind, Role, Starts, Variability, Variables};
+use evtms_core::cycle::CycleSegment;
+use evtms_core::powertrain::DriveCommand;
+use evtms_core::system::Observed;
+use evtms_core::tms::coupled::{CoupledModel, Source};
+use evtms_core::tms::{TmsInputs, integral};
+use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
+use evtms_solve::{FixedOptions, FixedStepper};
+use evtms_study::run::{RunConditions, build_with, layout_with};
+
+/// The FMI state of an instance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// after instantiation (and reset)
+    Instantiated,
+    /// between enter and exit initialisation mode
+    Initialization,
+    /// stepping
+    Step,
+    /// after terminate
+    Terminated,
+    /// after an error: only reset, terminate and free
+    Error,
+}
+
+/// An FMU instance.
+pub struct Instance {
+    setup: Setup,
+    /// the variables
+    pub vars: Variables,
+    mode: Mode,
+    model: CoupledModel,
+    x: Vec<f64>,
+    stepper: Option<FixedStepper>,
+    /// current time \[s\]
+    t: f64,
+    t_start: f64,
+    inputs: Vec<f64>,
+    params: Vec<f64>,
+    out: Vec<f64>,
+    /// time and speed set point of the previous communication point (part `full`) \[s, m/s\]
+    setpoint_prev: Option<(f64, f64)>,
+    flows_changed: bool,
+    /// internal step in use \[s\]
+    h: f64,
+    /// what each input sets, by input index
+    input_kinds: Vec<InputKind>,
+    /// what each parameter sets, by parameter index
+    param_kinds: Vec<ParamKind>,
+    /// `out` holds the outputs at the current time
+    out_valid: bool,
+    /// the layout with the flow targets in use (branch minimum flows follow from it)
+    layout_now: evtms_core::circuit::Layout,
+}
+
+fn starts(setup: &Setup) -> Starts {
+    let c = &setup.config.conditions;
+    let lib = &setup.layout.library;
+    Starts {
+        ambient_c: c.ambient_c,
+        initial_temp_c: c.initial_temp_c.unwrap_or(c.ambient_c),
+        motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(lib.motor.min_flow)),
+        inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(lib.inverter.min_flow)),
+        fan: c.fan,
+    }
+}
+
+impl Instance {
+    /// A new instance from a loaded setup; `token` must be the FMU's.
+    pub fn new(setup: Setup, token: &str) -> Result<Self, FmuError> {
+        if token != setup.config.token {
+            return Err(FmuError::Token { given: token.to_string(), expected: setup.config.token.clone() });
+        }
+        let cond = setup.config.conditions.to_run();
+        let (model, x) = Self::build(&setup, &cond, 0.0);
+        let vars = Variables::new(&model, setup.config.part, &starts(&setup));
+        let input_kinds = vars
+            .list
+            .iter()
+            .filter_map(|v| match v.role {
+                Role::Input(_, k) => Some(k),
+                _ => None,
+            })
+            .collect();
+        let param_kinds = vars
+            .list
+            .iter()
+            .filter_map(|v| match v.role {
+                Role::Parameter(_, k) => Some(k),
+                _ => None,
+            })
+            .collect();
+        let mut inst = Self {
+            input_kinds,
+            param_kinds,
+            out_valid: false,
+            inputs: vec![0.0; vars.n_inputs],
+            params: vec![0.0; vars.n_params],
+            out: vec![0.0; model.output_names().len()],
+            vars,
+            mode: Mode::Instantiated,
+            model,
+            x,
+            stepper: None,
+            t: 0.0,
+            t_start: 0.0,
+            setpoint_prev: None,
+            flows_changed: false,
+            h: setup.config.step_s,
+            layout_now: layout_with(&setup.layout, &cond),
+            setup,
+        };
+        inst.load_starts();
+        Ok(inst)
+    }
+
+    fn build(setup: &Setup, cond: &RunConditions, v0: f64) -> (CoupledModel, Vec<f64>) {
+        match setup.config.part {
+            Part::Tms => build_with(&setup.layout, None, Source::Held, 0.0, cond),
+            Part::Full => build_with(&setup.layout, setup.vehicle.as_ref(), Source::DriveHeld, v0, cond),
+        }
+    }
+
+    fn load_starts(&mut self) {
+        for v in &self.vars.list {
+            match v.role {
+                Role::Input(i, _) => self.inputs[i] = v.start.unwrap_or(0.0),
+                Role::Parameter(i, _) => self.params[i] = v.start.unwrap_or(0.0),
+                _ => {}
+            }
+        }
+    }
+
+    /// The FMI state.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The current time \[s\].
+    pub fn time(&self) -> f64 {
+        self.t
+    }
+
+    /// The setup the instance was built from.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    fn param(&self, kind: ParamKind) -> f64 {
+        self.param_kinds.iter().position(|k| *k == kind).map(|i| self.params[i]).unwrap_or(f64::NAN)
+    }
+
+    fn input(&self, kind: InputKind) -> Option<f64> {
+        self.input_kinds.iter().position(|k| *k == kind).map(|i| self.inputs[i])
+    }
+
+    fn fail<T>(&mut self, e: FmuError) -> Result<T, FmuError> {
+        self.mode = Mode::Error;
+        Err(e)
+    }
+
+    /// Sets the start time (FMI 2 `fmi2SetupExperiment`; FMI 3 passes it on entering
+    /// initialisation).
+    pub fn setup_experiment(&mut self, start: f64) -> Result<(), FmuError> {
+        if self.mode != Mode::Instantiated {
+            return Err(FmuError::State { call: "setup experiment", mode: self.mode });
+        }
+        if !start.is_finite() {
+            return Err(FmuError::Value { name: "startTime".into(), value: start, why: "not finite" });
+        }
+        self.t_start = start;
+        self.t = start;
+        Ok(())
+    }
+
+    /// Enters initialisation mode.
+    pub fn enter_initialization(&mut self) -> Result<(), FmuError> {
+        if self.mode != Mode::Instantiated {
+            return Err(FmuError::State { call: "enter initialization mode", mode: self.mode });
+        }
+        self.mode = Mode::Initialization;
+        Ok(())
+    }
+
+    /// Leaves initialisation mode: builds the model with the parameters and inputs set so far,
+    /// at the start time.
+    pub fn exit_initialization(&mut self) -> Result<(), FmuError> {
+        if self.mode != Mode::Initialization {
+            return Err(FmuError::State { call: "exit initialization mode", mode: self.mode });
+        }
+        let mut cond = self.setup.config.conditions.to_run();
+        cond.initial_temp_c = Some(self.param(ParamKind::InitialTemp));
+        cond.motor_min_flow_lpm = Some(self.param(ParamKind::MotorMinFlow));
+        cond.inverter_min_flow_lpm = Some(self.param(ParamKind::InverterMinFlow));
+        cond.ambient_c = match self.setup.config.part {
+            Part::Tms => self.input(InputKind::Ambient).unwrap_or(cond.ambient_c),
+            Part::Full => self.param(ParamKind::Ambient),
+        };
+        // the car starts at its set point
+        let v0 = self.input(InputKind::SpeedSetpoint).map(|v| kmh_to_ms(v.max(0.0))).unwrap_or(0.0);
+        let (model, x) = Self::build(&self.setup, &cond, v0);
+        self.model = model;
+        self.x = x;
+        self.layout_now.library.motor.min_flow = lpm_to_m3s(self.param(ParamKind::MotorMinFlow));
+        self.layout_now.library.inverter.min_flow = lpm_to_m3s(self.param(ParamKind::InverterMinFlow));
+        self.t = self.t_start;
+        self.setpoint_prev = None;
+        self.flows_changed = false;
+        self.apply_inputs(self.t, 0.0);
+        let opts = FixedOptions {
+            step: self.setup.config.step_s,
+            with_ft: self.setup.config.part == Part::Full,
+            ..FixedOptions::default()
+        };
+        let mut st = FixedStepper::new(&self.model, opts);
+        if let Err(e) = st.prepare(&self.model, self.t, &self.x) {
+            return self.fail(FmuError::Solver(e.to_string()));
+        }
+        self.h = self.setup.config.step_s;
+        self.stepper = Some(st);
+        self.out_valid = false;
+        self.mode = Mode::Step;
+        Ok(())
+    }
+
+    /// Applies the input values to the model for the communication step from `t` of length
+    /// `hc` (no allocation).
+    fn apply_inputs(&mut self, t: f64, hc: f64) {
+        let part = self.setup.config.part;
+        let mut u: TmsInputs = self.model.tms.inputs;
+        let mut setpoint = None;
+        for (&kind, &val) in self.input_kinds.iter().zip(&self.inputs) {
+            match kind {
+                InputKind::MotorHeat(w) => u.motor_heat[w] = val.max(0.0),
+                InputKind::InverterHeat(w) => u.inverter_heat[w] = val.max(0.0),
+                InputKind::Speed => u.vehicle_speed = kmh_to_ms(val.max(0.0)),
+                InputKind::Ambient => u.ambient = c_to_k(val),
+                InputKind::Fan => u.fan = val.clamp(0.0, 1.0),
+                InputKind::SpeedSetpoint => setpoint = Some(val.max(0.0)),
+                InputKind::PumpCmd(p) => {
+                    self.model.tms.net.pumps[p].cmd_override =
+                        if val.is_finite() && val >= 0.0 { Some(val.min(1.0)) } else { None };
+                }
+            }
+        }
+        if part == Part::Full {
+            u.ambient = c_to_k(self.param(ParamKind::Ambient));
+        }
+        self.out_valid = false;
+        self.model.set_inputs(u);
+        if let (Some(v), Some(d)) = (setpoint, self.model.drive.as_mut()) {
+            // the reference runs from the previous set point to this one over the step: a
+            // continuous, piecewise-linear reference one communication step behind the set
+            // point (a held or extrapolated one would jump at every communication point and
+            // the driver's proportional action would turn the jumps into torque spikes)
+            let v1 = kmh_to_ms(v);
+            let v0 = self.setpoint_prev.map(|(_, vp)| vp).unwrap_or(v1);
+            let accel = if hc > 0.0 { (v1 - v0) / hc } else { 0.0 };
+            d.command =
+                DriveCommand::Speed(CycleSegment { t0: t, t1: t + hc, v0, accel, grade0: 0.0, grade_rate: 0.0 });
+            self.setpoint_prev = Some((t, v1));
+        }
+        if self.flows_changed {
+            self.layout_now.library.motor.min_flow = lpm_to_m3s(self.param(ParamKind::MotorMinFlow));
+            self.layout_now.library.inverter.min_flow = lpm_to_m3s(self.param(ParamKind::InverterMinFlow));
+            for (b, br) in self.model.tms.net.branches.iter_mut().enumerate() {
+                br.min_flow = self.layout_now.branch_min_flow(b);
+            }
+            self.flows_changed = false;
+        }
+    }
+
+    /// Sets a real variable.
+    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<(), FmuError> {
+        let Some(v) = self.vars.get(vr) else { return Err(FmuError::ValueReference(vr)) };
+        if matches!(self.mode, Mode::Terminated | Mode::Error) {
+            return Err(FmuError::State { call: "set", mode: self.mode });
+        }
+        let role = v.role;
+        match (v.causality, v.variability) {
+            (Causality::Independent, _) | (Causality::Output, _) => {
+                return Err(FmuError::NotSettable { name: v.name.clone() });
+            }
+            (Causality::Parameter, Variability::Fixed) if self.mode == Mode::Step => {
+                return Err(FmuError::NotSettable {
+                    name: format!("{} (a fixed parameter, after initialisation)", v.name),
+                });
+            }
+            _ => {}
+        }
+        let pump = matches!(role, Role::Input(_, InputKind::PumpCmd(_)));
+        if !pump && !value.is_finite() {
+            return Err(FmuError::Value { name: v.name.clone(), value, why: "not finite" });
+        }
+        let range = match role {
+            Role::Input(_, InputKind::Ambient) | Role::Parameter(_, ParamKind::Ambient | ParamKind::InitialTemp) => {
+                Some((-40.0, 90.0, "must lie in -40…90 °C"))
+            }
+            Role::Input(_, InputKind::MotorHeat(_) | InputKind::InverterHeat(_)) => {
+                Some((0.0, 1e6, "must lie in 0…1e6 W"))
+            }
+            Role::Input(_, InputKind::Speed | InputKind::SpeedSetpoint) => {
+                Some((-400.0, 400.0, "must lie in -400…400 km/h"))
+            }
+            Role::Input(_, InputKind::Fan) => Some((0.0, 1.0, "must lie in 0…1")),
+            Role::Parameter(_, ParamKind::MotorMinFlow | ParamKind::InverterMinFlow) => {
+                Some((0.0, 100.0, "must lie in 0…100 l/min"))
+            }
+            _ => None,
+        };
+        if let Some((lo, hi, why)) = range
+            && !(lo..=hi).contains(&value)
+        {
+            return Err(FmuError::Value { name: v.name.clone(), value, why });
+        }
+        match role {
+            Role::Input(i, _) => self.inputs[i] = value,
+            Role::Parameter(i, kind) => {
+                self.params[i] = value;
+                if self.mode == Mode::Step && matches!(kind, ParamKind::MotorMinFlow | ParamKind::InverterMinFlow) {
+                    self.flows_changed = true;
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Gets a real variable (the outputs are computed at the first get after a step).
+    pub fn get_real(&mut self, vr: u32) -> Result<f64, FmuError> {
+        let Some(v) = self.vars.get(vr) else { return Err(FmuError::ValueReference(vr)) };
+        if matches!(v.role, Role::Output(OutputKind::Column(_))) && !self.out_valid {
+            self.model.observe(self.t, &self.x, &mut self.out);
+            self.out_valid = true;
+        }
+        let i0 = self.model.tms0() + self.model.tms.integrals();
+        Ok(match v.role {
+            Role::Time => self.t,
+            Role::Input(i, _) => self.inputs[i],
+            Role::Parameter(i, _) => self.params[i],
+            Role::Output(OutputKind::Column(c)) => self.out[c],
+            Role::Output(OutputKind::PumpEnergy) => self.x[i0 + integral::PUMP] * 1e-3,
+            Role::Output(OutputKind::DriveHeatEnergy) => self.x[i0 + integral::DRIVE_HEAT] * 1e-3,
+        })
+    }
+
+    /// One communication step from `t` of length `hc`: equal internal steps no longer than
+    /// the configured step.
+    pub fn do_step(&mut self, t: f64, hc: f64) -> Result<(), FmuError> {
+        if self.mode != Mode::Step {
+            return Err(FmuError::State { call: "do step", mode: self.mode });
+        }
+        if !(hc.is_finite() && hc > 0.0) {
+            return Err(FmuError::Value { name: "communicationStepSize".into(), value: hc, why: "must be > 0" });
+        }
+        if !t.is_finite() || (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
+            return Err(FmuError::Time { given: t, expected: self.t });
+        }
+        self.apply_inputs(self.t, hc);
+        let n = (hc / self.setup.config.step_s * (1.0 - 1e-12)).ceil().max(1.0);
+        let h = hc / n;
+        self.h = h;
+        let Some(st) = self.stepper.as_mut() else { return Err(FmuError::State { call: "do step", mode: self.mode }) };
+        let t0 = self.t;
+        for k in 0..n as u64 {
+            let tk = t0 + k as f64 * h;
+            if !st.step_by(&self.model, tk, &mut self.x, h) {
+                let e = FmuError::Step { t: tk };
+                return self.fail(e);
+            }
+        }
+        self.t = t0 + hc;
+        self.out_valid = false;
+        Ok(())
+    }
+
+    /// Ends the run.
+    pub fn terminate(&mut self) -> Result<(), FmuError> {
+        if !matches!(self.mode, Mode::Step | Mode::Error | Mode::Initialization) {
+            return Err(FmuError::State { call: "terminate", mode: self.mode });
+        }
+        self.mode = Mode::Terminated;
+        Ok(())
+    }
+
+    /// Back to the state after instantiation (start values).
+    pub fn reset(&mut self) {
+        let cond = self.setup.config.conditions.to_run();
+        let (model, x) = Self::build(&self.setup, &cond, 0.0);
+        self.model = model;
+        self.x = x;
+        self.stepper = None;
+        self.t = 0.0;
+        self.t_start = 0.0;
+        self.setpoint_prev = None;
+        self.flows_changed = false;
+        self.load_starts();
+        self.out_valid = false;
+        self.mode = Mode::Instantiated;
+    }
+
+    /// The internal step of the last communication step \[s\].
+    pub fn internal_step(&self) -> f64 {
+        self.h
+    }
+}

@@ -1,0 +1,376 @@
+//! The FMU's variables: one list, built from the model, that both the model description
+//! (`evtms fmu`) and the running instance use, so value references always agree.
+//!
+//! Order of value references: 0 `time`; then the inputs; then the parameters; then the
+//! outputs (the model's output columns that are not inputs or parameters, then the energy
+//! integrals).
+
+use crate::config::Part;
+use evtms_core::system::Observed;
+use evtms_core::tms::coupled::CoupledModel;
+
+/// Wheel station names in state order, as in every column name.
+pub const WHEELS: [&str; 4] = ["FL", "FR", "RL", "RR"];
+
+/// FMI causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    /// the independent variable (time)
+    Independent,
+    /// set by the importer
+    Input,
+    /// set by the importer before the run (fixed) or between steps (tunable)
+    Parameter,
+    /// computed by the FMU
+    Output,
+}
+
+/// FMI variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    /// only before initialisation ends
+    Fixed,
+    /// at communication points
+    Tunable,
+    /// any time
+    Continuous,
+}
+
+/// What an input sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// heat power of a motor \[W\]
+    MotorHeat(usize),
+    /// heat power of an inverter \[W\]
+    InverterHeat(usize),
+    /// vehicle speed (ram air, convection) \[km/h\]
+    Speed,
+    /// vehicle speed set point of the driver model \[km/h\]
+    SpeedSetpoint,
+    /// ambient temperature \[°C\]
+    Ambient,
+    /// radiator fan command 0…1
+    Fan,
+    /// command override of a pump, 0…1 (negative or NaN: flow control)
+    PumpCmd(usize),
+}
+
+/// What a parameter sets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamKind {
+    /// initial temperature of every mass \[°C\]
+    InitialTemp,
+    /// minimum coolant flow per motor \[l/min\]
+    MotorMinFlow,
+    /// minimum coolant flow per inverter \[l/min\]
+    InverterMinFlow,
+    /// ambient temperature (part `full`) \[°C\]
+    Ambient,
+}
+
+/// Where an output's value comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputKind {
+    /// a column of the model's outputs
+    Column(usize),
+    /// cumulative electric energy of the pumps \[kJ\]
+    PumpEnergy,
+    /// cumulative heat of motors and inverters into the coolant \[kJ\]
+    DriveHeatEnergy,
+}
+
+/// The role of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// time \[s\]
+    Time,
+    /// input number `i` (index into the instance's input values)
+    Input(usize, InputKind),
+    /// parameter number `i`
+    Parameter(usize, ParamKind),
+    /// an output
+    Output(OutputKind),
+}
+
+/// One variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variable {
+    /// name (units in the name, as every evtms column)
+    pub name: String,
+    /// value reference
+    pub vr: u32,
+    /// causality
+    pub causality: Causality,
+    /// variability
+    pub variability: Variability,
+    /// start value (inputs and parameters)
+    pub start: Option<f64>,
+    /// FMI unit name (`degC`, `W`, `l/min`, …; empty: none)
+    pub unit: &'static str,
+    /// what it is
+    pub description: String,
+    /// role
+    pub role: Role,
+}
+
+/// The variable list of a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Variables {
+    /// all variables, by value reference
+    pub list: Vec<Variable>,
+    /// number of inputs
+    pub n_inputs: usize,
+    /// number of parameters
+    pub n_params: usize,
+}
+
+/// Starting values the variable list takes its start values from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Starts {
+    /// ambient \[°C\]
+    pub ambient_c: f64,
+    /// initial temperature \[°C\]
+    pub initial_temp_c: f64,
+    /// motor minimum flow \[l/min\]
+    pub motor_min_flow_lpm: f64,
+    /// inverter minimum flow \[l/min\]
+    pub inverter_min_flow_lpm: f64,
+    /// fan command
+    pub fan: f64,
+}
+
+/// The FMI unit of a column name, from its unit suffix.
+pub fn unit_of(name: &str) -> &'static str {
+    const SUFFIXES: [(&str, &str); 10] = [
+        ("_w_per_k", "W/K"),
+        ("_c", "degC"),
+        ("_kw", "kW"),
+        ("_w", "W"),
+        ("_lpm", "l/min"),
+        ("_kmh", "km/h"),
+        ("_kj", "kJ"),
+        ("_k", "K"),
+        ("_s", "s"),
+        ("_rpm", "rpm"),
+    ];
+    for (s, u) in SUFFIXES {
+        if name.ends_with(s) {
+            return u;
+        }
+    }
+    "1"
+}
+
+/// A description of a model output column from its name.
+pub fn describe(name: &str) -> String {
+    let s = |t: &str| t.to_string();
+    if let Some(rest) = name.strip_prefix("flow_") {
+        return format!("coolant flow in branch {}", rest.trim_end_matches("_lpm"));
+    }
+    if let Some(p) = name.strip_prefix("cmd_") {
+        return format!("command (PWM duty) of {p}");
+    }
+    if let Some(p) = name.strip_prefix("power_") {
+        return format!("electric power of {}", p.trim_end_matches("_w"));
+    }
+    if let Some(p) = name.strip_prefix("efficiency_") {
+        return format!("efficiency of {p} (hydraulic power over electric power)");
+    }
+    let parts: Vec<&str> = name.split('_').collect();
+    if parts.len() >= 3 && ["motor", "inverter"].contains(&parts[0]) && WHEELS.contains(&parts[1]) {
+        let who = format!("{} {}", parts[0], parts[1]);
+        let what = parts[2..].join("_");
+        return match what.as_str() {
+            "heat_w" => format!("heat power of {who}"),
+            "inlet_c" => format!("coolant inlet temperature of {who}"),
+            "fluid_c" => format!("coolant (fluid mass) temperature of {who}"),
+            "body_c" => format!("body temperature of {who}"),
+            "air_c" => format!("air mass temperature of {who}"),
+            "ua_fluid_body_w_per_k" => format!("fluid-to-body heat transfer coefficient of {who}"),
+            "ua_body_air_w_per_k" => format!("body-to-air heat transfer coefficient of {who}"),
+            _ => format!("{what} of {who}"),
+        };
+    }
+    match name {
+        "speed_kmh" => s("vehicle speed"),
+        "wheel_power_kw" => s("traction power at the wheels (negative: braking)"),
+        "drive_heat_kw" => s("heat of all motors and inverters into the coolant"),
+        "radiator_heat_kw" => s("heat the radiator gives to the air"),
+        "ambient_c" => s("ambient temperature"),
+        "pump_power_w" => s("electric power of all pumps"),
+        "motor_body_max_c" => s("warmest motor body"),
+        "inverter_body_max_c" => s("warmest inverter body"),
+        "motor_inlet_max_c" => s("warmest motor coolant inlet"),
+        "inverter_inlet_max_c" => s("warmest inverter coolant inlet"),
+        "derating_margin_min_k" => s("smallest margin of any inlet below its derating limit"),
+        "motor_flow_min_lpm" => s("smallest motor flow"),
+        "inverter_flow_min_lpm" => s("smallest inverter flow"),
+        "pump_efficiency_min" => s("lowest pump efficiency"),
+        "pump_efficiency_max" => s("highest pump efficiency"),
+        "radiator_inlet_c" => s("radiator coolant inlet temperature"),
+        "radiator_fluid_c" => s("radiator coolant (fluid mass) temperature"),
+        "radiator_body_c" => s("radiator body (tubes and fins) temperature"),
+        "radiator_air_c" => s("radiator air mass temperature"),
+        "radiator_ua_fluid_body_w_per_k" => s("radiator fluid-to-body heat transfer coefficient"),
+        "radiator_ua_body_air_w_per_k" => s("radiator body-to-air heat transfer coefficient"),
+        _ => name.replace('_', " "),
+    }
+}
+
+impl Variables {
+    /// The variables of `model` (built for `part`), start values from `starts`.
+    pub fn new(model: &CoupledModel, part: Part, starts: &Starts) -> Self {
+        let mut list = vec![Variable {
+            name: "time".into(),
+            vr: 0,
+            causality: Causality::Independent,
+            variability: Variability::Continuous,
+            start: None,
+            unit: "s",
+            description: "simulation time".into(),
+            role: Role::Time,
+        }];
+        let mut inputs: Vec<(String, InputKind, f64, String)> = Vec::new();
+        match part {
+            Part::Tms => {
+                for (w, n) in WHEELS.iter().enumerate() {
+                    inputs.push((
+                        format!("motor_{n}_heat_w"),
+                        InputKind::MotorHeat(w),
+                        0.0,
+                        format!("heat power of motor {n}"),
+                    ));
+                }
+                for (w, n) in WHEELS.iter().enumerate() {
+                    inputs.push((
+                        format!("inverter_{n}_heat_w"),
+                        InputKind::InverterHeat(w),
+                        0.0,
+                        format!("heat power of inverter {n}"),
+                    ));
+                }
+                inputs.push(("speed_kmh".into(), InputKind::Speed, 0.0, "vehicle speed (ram air, convection)".into()));
+                inputs.push(("ambient_c".into(), InputKind::Ambient, starts.ambient_c, "ambient temperature".into()));
+            }
+            Part::Full => {
+                inputs.push((
+                    "speed_setpoint_kmh".into(),
+                    InputKind::SpeedSetpoint,
+                    0.0,
+                    "vehicle speed set point of the driver model (the driving cycle)".into(),
+                ));
+            }
+        }
+        inputs.push(("fan_cmd".into(), InputKind::Fan, starts.fan, "radiator fan command 0…1 (0: off)".into()));
+        for (p, pump) in model.tms.net.pumps.iter().enumerate() {
+            inputs.push((
+                format!("pump_cmd_{}", pump.name),
+                InputKind::PumpCmd(p),
+                -1.0,
+                format!("command override of {} 0…1; negative: flow control", pump.name),
+            ));
+        }
+        let n_inputs = inputs.len();
+        for (i, (name, kind, start, description)) in inputs.into_iter().enumerate() {
+            let unit = unit_of(&name);
+            list.push(Variable {
+                vr: list.len() as u32,
+                unit: if matches!(kind, InputKind::PumpCmd(_) | InputKind::Fan) { "1" } else { unit },
+                name,
+                causality: Causality::Input,
+                variability: Variability::Continuous,
+                start: Some(start),
+                description,
+                role: Role::Input(i, kind),
+            });
+        }
+        let mut params = vec![
+            (
+                "initial_temp_c",
+                ParamKind::InitialTemp,
+                Variability::Fixed,
+                starts.initial_temp_c,
+                "initial temperature of every mass and of the coolant",
+            ),
+            (
+                "motor_min_flow_lpm",
+                ParamKind::MotorMinFlow,
+                Variability::Tunable,
+                starts.motor_min_flow_lpm,
+                "minimum coolant flow the flow control keeps in each motor",
+            ),
+            (
+                "inverter_min_flow_lpm",
+                ParamKind::InverterMinFlow,
+                Variability::Tunable,
+                starts.inverter_min_flow_lpm,
+                "minimum coolant flow the flow control keeps in each inverter",
+            ),
+        ];
+        if part == Part::Full {
+            params.push((
+                "ambient_c",
+                ParamKind::Ambient,
+                Variability::Tunable,
+                starts.ambient_c,
+                "ambient temperature",
+            ));
+        }
+        let n_params = params.len();
+        for (i, (name, kind, variability, start, description)) in params.into_iter().enumerate() {
+            list.push(Variable {
+                name: name.into(),
+                vr: list.len() as u32,
+                causality: Causality::Parameter,
+                variability,
+                start: Some(start),
+                unit: unit_of(name),
+                description: description.into(),
+                role: Role::Parameter(i, kind),
+            });
+        }
+        let taken: Vec<String> = list.iter().map(|v| v.name.clone()).collect();
+        for (c, name) in model.output_names().into_iter().enumerate() {
+            // time is `time`; a TMS alone has no wheel power
+            if taken.contains(&name) || name == "time_s" || (part == Part::Tms && name == "wheel_power_kw") {
+                continue;
+            }
+            list.push(Variable {
+                vr: list.len() as u32,
+                unit: unit_of(&name),
+                description: describe(&name),
+                name,
+                causality: Causality::Output,
+                variability: Variability::Continuous,
+                start: None,
+                role: Role::Output(OutputKind::Column(c)),
+            });
+        }
+        for (name, kind, description) in [
+            ("pump_energy_kj", OutputKind::PumpEnergy, "electric energy of all pumps since the start"),
+            (
+                "drive_heat_energy_kj",
+                OutputKind::DriveHeatEnergy,
+                "heat of all motors and inverters into the coolant since the start",
+            ),
+        ] {
+            list.push(Variable {
+                name: name.into(),
+                vr: list.len() as u32,
+                causality: Causality::Output,
+                variability: Variability::Continuous,
+                start: None,
+                unit: "kJ",
+                description: description.into(),
+                role: Role::Output(kind),
+            });
+        }
+        Self { list, n_inputs, n_params }
+    }
+
+    /// The variable of a value reference.
+    #[inline]
+    pub fn get(&self, vr: u32) -> Option<&Variable> {
+        self.list.get(vr as usize)
+    }
+}
