@@ -38,6 +38,17 @@ impl Part {
     }
 }
 
+/// What drives the vehicle of part `full`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DriveInput {
+    /// a speed set point that the driver model follows (a driving cycle)
+    #[default]
+    Speed,
+    /// the four motor torques and a friction-brake force (a driver or a bench outside)
+    Torque,
+}
+
 /// Run conditions embedded in the FMU (the start values of its parameters).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -102,6 +113,9 @@ pub struct FmuConfig {
     pub fmi: u8,
     /// the part of the model
     pub part: Part,
+    /// what drives the vehicle (part `full`)
+    #[serde(default)]
+    pub drive_input: DriveInput,
     /// model identifier (the binary's file name)
     pub model_identifier: String,
     /// name of the layout

@@ -2,7 +2,7 @@
 //! fixed internal steps. The C API (`fmi2`, `fmi3`) is a thin layer over this.
 
 use crate::FmuError;
-use crate::config::{Part, Setup};
+use crate::config::{DriveInput, Part, Setup};
 use crate::variables::{Causality, InputKind, OutputKind, ParamKind, Role, Starts, Variability, Variables};
 use evtms_core::cycle::CycleSegment;
 use evtms_core::powertrain::DriveCommand;
@@ -78,7 +78,7 @@ impl Instance {
         }
         let cond = setup.config.conditions.to_run();
         let (model, x) = Self::build(&setup, &cond, 0.0);
-        let vars = Variables::new(&model, setup.config.part, &starts(&setup));
+        let vars = Variables::new(&model, setup.config.part, setup.config.drive_input, &starts(&setup));
         let input_kinds = vars
             .list
             .iter()
@@ -201,8 +201,13 @@ impl Instance {
             Part::Tms => self.input(InputKind::Ambient).unwrap_or(cond.ambient_c),
             Part::Full => self.param(ParamKind::Ambient),
         };
-        // the car starts at its set point
-        let v0 = self.input(InputKind::SpeedSetpoint).map(|v| kmh_to_ms(v.max(0.0))).unwrap_or(0.0);
+        // the car starts at its set point, or at the initial speed
+        let v0 = match self.setup.config.drive_input {
+            DriveInput::Speed => self.input(InputKind::SpeedSetpoint),
+            DriveInput::Torque => Some(self.param(ParamKind::InitialSpeed)),
+        }
+        .map(|v| kmh_to_ms(v.max(0.0)))
+        .unwrap_or(0.0);
         let (model, x) = Self::build(&self.setup, &cond, v0);
         self.model = model;
         self.x = x;
@@ -214,7 +219,8 @@ impl Instance {
         self.apply_inputs(self.t, 0.0);
         let opts = FixedOptions {
             step: self.setup.config.step_s,
-            with_ft: self.setup.config.part == Part::Full,
+            // a speed reference that ramps within the step is explicit time dependence
+            with_ft: self.setup.config.part == Part::Full && self.setup.config.drive_input == DriveInput::Speed,
             ..FixedOptions::default()
         };
         let mut st = FixedStepper::new(&self.model, opts);
@@ -234,8 +240,12 @@ impl Instance {
         let part = self.setup.config.part;
         let mut u: TmsInputs = self.model.tms.inputs;
         let mut setpoint = None;
+        let mut torque = [0.0; evtms_core::powertrain::N_WHEELS];
+        let mut brake = 0.0;
         for (&kind, &val) in self.input_kinds.iter().zip(&self.inputs) {
             match kind {
+                InputKind::Torque(w) => torque[w] = val,
+                InputKind::BrakeForce => brake = -val.abs(),
                 InputKind::MotorHeat(w) => u.motor_heat[w] = val.max(0.0),
                 InputKind::InverterHeat(w) => u.inverter_heat[w] = val.max(0.0),
                 InputKind::Speed => u.vehicle_speed = kmh_to_ms(val.max(0.0)),
@@ -264,6 +274,11 @@ impl Instance {
             d.command =
                 DriveCommand::Speed(CycleSegment { t0: t, t1: t + hc, v0, accel, grade0: 0.0, grade_rate: 0.0 });
             self.setpoint_prev = Some((t, v1));
+        }
+        if self.setup.config.drive_input == DriveInput::Torque
+            && let Some(d) = self.model.drive.as_mut()
+        {
+            d.command = DriveCommand::Torques { torque, brake_force: brake };
         }
         if self.flows_changed {
             self.layout_now.library.motor.min_flow = lpm_to_m3s(self.param(ParamKind::MotorMinFlow));

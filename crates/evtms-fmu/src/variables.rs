@@ -5,7 +5,7 @@
 //! outputs (the model's output columns that are not inputs or parameters, then the energy
 //! integrals).
 
-use crate::config::Part;
+use crate::config::{DriveInput, Part};
 use evtms_core::system::Observed;
 use evtms_core::tms::coupled::CoupledModel;
 
@@ -47,6 +47,10 @@ pub enum InputKind {
     Speed,
     /// vehicle speed set point of the driver model \[km/h\]
     SpeedSetpoint,
+    /// torque of a motor \[N·m\]
+    Torque(usize),
+    /// friction-brake force, a magnitude \[N\]
+    BrakeForce,
     /// ambient temperature \[°C\]
     Ambient,
     /// radiator fan command 0…1
@@ -66,6 +70,8 @@ pub enum ParamKind {
     InverterMinFlow,
     /// ambient temperature (part `full`) \[°C\]
     Ambient,
+    /// initial vehicle speed (part `full` driven by torques) \[km/h\]
+    InitialSpeed,
 }
 
 /// Where an output's value comes from.
@@ -219,7 +225,7 @@ pub fn describe(name: &str) -> String {
 
 impl Variables {
     /// The variables of `model` (built for `part`), start values from `starts`.
-    pub fn new(model: &CoupledModel, part: Part, starts: &Starts) -> Self {
+    pub fn new(model: &CoupledModel, part: Part, drive_input: DriveInput, starts: &Starts) -> Self {
         let mut list = vec![Variable {
             name: "time".into(),
             vr: 0,
@@ -252,12 +258,28 @@ impl Variables {
                 inputs.push(("speed_kmh".into(), InputKind::Speed, 0.0, "vehicle speed (ram air, convection)".into()));
                 inputs.push(("ambient_c".into(), InputKind::Ambient, starts.ambient_c, "ambient temperature".into()));
             }
-            Part::Full => {
+            Part::Full if drive_input == DriveInput::Speed => {
                 inputs.push((
                     "speed_setpoint_kmh".into(),
                     InputKind::SpeedSetpoint,
                     0.0,
                     "vehicle speed set point of the driver model (the driving cycle)".into(),
+                ));
+            }
+            Part::Full => {
+                for (w, n) in WHEELS.iter().enumerate() {
+                    inputs.push((
+                        format!("torque_{n}_nm"),
+                        InputKind::Torque(w),
+                        0.0,
+                        format!("torque demand of motor {n} (limited by its envelope; negative: regeneration)"),
+                    ));
+                }
+                inputs.push((
+                    "brake_force_n".into(),
+                    InputKind::BrakeForce,
+                    0.0,
+                    "friction-brake force on the car, a magnitude (heats no coolant)".into(),
                 ));
             }
         }
@@ -315,6 +337,15 @@ impl Variables {
                 starts.ambient_c,
                 "ambient temperature",
             ));
+            if drive_input == DriveInput::Torque {
+                params.push((
+                    "initial_speed_kmh",
+                    ParamKind::InitialSpeed,
+                    Variability::Fixed,
+                    0.0,
+                    "vehicle speed at the start",
+                ));
+            }
         }
         let n_params = params.len();
         for (i, (name, kind, variability, start, description)) in params.into_iter().enumerate() {

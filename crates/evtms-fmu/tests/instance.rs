@@ -170,3 +170,38 @@ fn full_fmu_follows_a_speed_set_point() {
     }
     assert!((inst.get_real(v).unwrap() - 50.0).abs() < 0.5, "{}", inst.get_real(v).unwrap());
 }
+
+#[test]
+fn full_fmu_driven_by_road_load_torques_cruises_and_heats_by_the_maps() {
+    use evtms_fmu::config::DriveInput;
+    let (res, token) = evtms_fmu::testing::stage_with("B3", Part::Full, DriveInput::Torque, 1e-3, "torque");
+    let mut inst = Instance::new(Setup::load(&res).unwrap(), &token).unwrap();
+    let vehicle = VehicleConfig::builtin();
+    let v = 50.0 / 3.6;
+    let r = vehicle.vehicle.wheel_radius_m;
+    // the torque that balances the analytic road load at 50 km/h, on four motors
+    let tau = vehicle.vehicle.road_load(v, 0.0) * r / 4.0;
+    inst.set_real(vr(&inst, "initial_speed_kmh"), 50.0).unwrap();
+    inst.enter_initialization().unwrap();
+    for w in ["FL", "FR", "RL", "RR"] {
+        inst.set_real(vr(&inst, &format!("torque_{w}_nm")), tau).unwrap();
+    }
+    inst.exit_initialization().unwrap();
+    let mut t = 0.0;
+    for _ in 0..300 {
+        inst.do_step(t, 0.1).unwrap();
+        t = inst.time();
+    }
+    let speed = inst.get_real(vr(&inst, "speed_kmh")).unwrap();
+    assert!((speed - 50.0).abs() < 0.05, "cruise at 50 km/h, got {speed}");
+    let expected = vehicle.edrive.power(tau, v / r);
+    let heat = inst.get_real(vr(&inst, "motor_FL_heat_w")).unwrap();
+    assert!((heat / expected.motor_heat - 1.0).abs() < 0.01, "motor heat {heat} vs the maps' {}", expected.motor_heat);
+    // the brake decelerates the car
+    inst.set_real(vr(&inst, "brake_force_n"), 3000.0).unwrap();
+    for _ in 0..10 {
+        inst.do_step(t, 0.1).unwrap();
+        t = inst.time();
+    }
+    assert!(inst.get_real(vr(&inst, "speed_kmh")).unwrap() < 49.0);
+}

@@ -4,8 +4,8 @@ use super::conditions::ConditionArgs;
 use crate::UsageError;
 use anyhow::{Context, Result};
 use evtms_fmu::config::{
-    COMPONENTS_FILE, CONFIG_FILE, Conditions, FmuConfig, LAYOUT_FILE, Part, VEHICLE_FILE, model_identifier, new_token,
-    write_resources,
+    COMPONENTS_FILE, CONFIG_FILE, Conditions, DriveInput, FmuConfig, LAYOUT_FILE, Part, VEHICLE_FILE, model_identifier,
+    new_token, write_resources,
 };
 use evtms_fmu::variables::{Causality, Variability};
 use evtms_fmu::{Instance, Setup, description};
@@ -22,6 +22,15 @@ pub enum PartArg {
     Full,
 }
 
+/// What drives the vehicle of part `full`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum DriveInputArg {
+    /// a speed set point (the driving cycle) that the driver model follows
+    Speed,
+    /// the four motor torques and a friction-brake force
+    Torque,
+}
+
 /// Build a co-simulation FMU (FMI 2.0 or 3.0) of a layout's TMS
 #[derive(clap::Args)]
 pub struct Args {
@@ -31,6 +40,9 @@ pub struct Args {
     /// The part of the model in the FMU
     #[arg(long, value_enum, default_value = "tms")]
     part: PartArg,
+    /// What drives the vehicle of part full
+    #[arg(long, value_enum, default_value = "speed")]
+    drive_input: DriveInputArg,
     /// FMI version of the FMU: 2 or 3
     #[arg(long, default_value_t = 3, value_name = "2|3")]
     fmi: u8,
@@ -133,6 +145,13 @@ pub fn run(a: Args) -> Result<()> {
         PartArg::Tms => Part::Tms,
         PartArg::Full => Part::Full,
     };
+    let drive_input = match (a.drive_input, part) {
+        (DriveInputArg::Speed, _) => DriveInput::Speed,
+        (DriveInputArg::Torque, Part::Full) => DriveInput::Torque,
+        (DriveInputArg::Torque, Part::Tms) => {
+            return Err(UsageError("--drive-input torque: part tms has no vehicle (use --part full)".into()).into());
+        }
+    };
     let loaded = load_layout(&a.layout, a.conditions.components.as_deref())?;
     let vehicle_text = match (&a.conditions.vehicle, part) {
         (Some(p), Part::Full) => {
@@ -149,6 +168,7 @@ pub fn run(a: Args) -> Result<()> {
         token: new_token(&[&loaded.text, &components, vehicle_text.as_deref().unwrap_or("")]),
         fmi: a.fmi,
         part,
+        drive_input,
         model_identifier: model_identifier.clone(),
         layout_name: loaded.layout.name.clone(),
         step_s: a.step_ms * 1e-3,
