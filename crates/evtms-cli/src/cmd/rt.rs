@@ -57,10 +57,12 @@ pub struct Args {
     /// Signals file (TOML): input and output names, link settings (needs --peer)
     #[arg(long, value_name = "FILE")]
     signals: Option<PathBuf>,
-    /// Spin (instead of sleeping) this long before each period boundary [µs]; the whole period
-    /// keeps the core busy and its caches warm
-    #[arg(long, default_value_t = 200.0, value_name = "US")]
-    spin_us: f64,
+    /// Spin (instead of sleeping) this long before each period boundary [µs]. Default: the
+    /// whole period (the core stays busy and its caches warm: half the step time of a loop
+    /// that sleeps); with --realtime-priority 300 µs, since a SCHED_FIFO thread that never
+    /// sleeps is throttled by the kernel (5 % of every second)
+    #[arg(long, value_name = "US")]
+    spin_us: Option<f64>,
     /// Ask the OS for real-time scheduling (SCHED_FIFO), locked memory and one core; reported
     /// whether granted
     #[arg(long)]
@@ -86,8 +88,9 @@ pub fn run(a: Args) -> Result<()> {
     if !(a.duration_s.is_finite() && a.duration_s > 0.0 && a.duration_s <= 86_400.0) {
         return Err(UsageError(format!("--duration-s {}: must lie in (0, 86400] s", a.duration_s)).into());
     }
-    if !(a.spin_us.is_finite() && (0.0..=1e6).contains(&a.spin_us)) {
-        return Err(UsageError(format!("--spin-us {}: must lie in 0…1000000 µs", a.spin_us)).into());
+    let spin_us = a.spin_us.unwrap_or(if a.realtime_priority { 300.0 } else { a.step_ms * 1e3 });
+    if !(spin_us.is_finite() && (0.0..=1e6).contains(&spin_us)) {
+        return Err(UsageError(format!("--spin-us {spin_us}: must lie in 0…1000000 µs")).into());
     }
     if !(1..=1_000_000).contains(&a.jacobian_period) {
         return Err(UsageError(format!("--jacobian-period {}: must lie in 1…1000000 steps", a.jacobian_period)).into());
@@ -138,7 +141,7 @@ pub fn run(a: Args) -> Result<()> {
             PaceArg::Fast => Pace::Fast,
         },
         jacobian_period: a.jacobian_period,
-        spin: Duration::from_secs_f64(a.spin_us * 1e-6),
+        spin: Duration::from_secs_f64(spin_us * 1e-6),
         sample_dt: Some(1.0),
         ..RtOptions::default()
     };
