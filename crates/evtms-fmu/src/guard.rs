@@ -144,6 +144,15 @@ pub(crate) fn uri_to_path(uri: &str) -> std::path::PathBuf {
 #[cfg(test)]
 mod tests {
     #[test]
+    fn a_panic_becomes_an_error_with_its_message() {
+        let r: Result<(), String> = super::guarded(|| panic!("index out of bounds"));
+        assert!(r.unwrap_err().contains("index out of bounds"));
+        let r = super::guarded(|| std::panic::panic_any(7u8));
+        assert_eq!(r.unwrap_err(), "internal error (panic)");
+        assert_eq!(super::guarded(|| 3), Ok(3));
+    }
+
+    #[test]
     fn file_uris_become_paths() {
         assert_eq!(super::uri_to_path("file:///tmp/a%20b/resources"), std::path::PathBuf::from("/tmp/a b/resources"));
         assert_eq!(super::uri_to_path("file:/tmp/x"), std::path::PathBuf::from("/tmp/x"));
