@@ -100,3 +100,29 @@ fn bad_tms_input_tables_name_the_file_and_line() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--cycle"));
 }
+
+#[test]
+fn fmu_of_a_user_layout_embeds_its_own_component_library() {
+    let d = tmp_dir("fmu-user");
+    // B3 with a component library of its own, named relative to the layout file, whose motor
+    // minimum flow differs from the built-in one
+    let layout =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../resources/layouts/B3.toml")).unwrap();
+    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../resources/components.toml")).unwrap();
+    let lib = lib.replacen("min_flow_lpm = 8", "min_flow_lpm = 9", 1);
+    assert!(lib.contains("min_flow_lpm = 9"), "the library names the motor minimum flow");
+    write(&d, "lib.toml", &lib);
+    let l = write(&d, "mine.toml", &format!("components = \"lib.toml\"\n{layout}"));
+    let o = d.join("mine.fmu");
+    let out = evtms(&["fmu", "--layout", &l, "-o", o.to_str().unwrap(), "--list"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let list = String::from_utf8_lossy(&out.stdout);
+    let row = list.lines().find(|r| r.contains("motor_min_flow_lpm")).unwrap();
+    assert!(row.contains("(start 9)"), "the FMU uses the layout's library: {row}");
+    let out = evtms(&["fmu", "--layout", &l, "-o", o.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&o).unwrap()).unwrap();
+    let mut text = String::new();
+    z.by_name("resources/components.toml").unwrap().read_to_string(&mut text).unwrap();
+    assert!(text.contains("min_flow_lpm = 9"));
+}
