@@ -5,7 +5,6 @@ use crate::FmuError;
 use evtms_core::circuit::Layout;
 use evtms_io::layouts::load_layout;
 use evtms_io::vehicle::{VehicleConfig, load_vehicle};
-use evtms_study::run::RunConditions;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -50,58 +49,7 @@ pub enum DriveInput {
 }
 
 /// Run conditions embedded in the FMU (the start values of its parameters).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Conditions {
-    /// ambient temperature \[°C\]
-    pub ambient_c: f64,
-    /// initial temperature of everything (absent: ambient) \[°C\]
-    pub initial_temp_c: Option<f64>,
-    /// minimum flow per motor (absent: the component library's) \[l/min\]
-    pub motor_min_flow_lpm: Option<f64>,
-    /// minimum flow per inverter (absent: the library's) \[l/min\]
-    pub inverter_min_flow_lpm: Option<f64>,
-    /// motor inlet derating limit (absent: the library's) \[°C\]
-    pub motor_max_inlet_c: Option<f64>,
-    /// inverter inlet derating limit (absent: the library's) \[°C\]
-    pub inverter_max_inlet_c: Option<f64>,
-    /// radiator fan command 0…1
-    pub fan: f64,
-    /// motor torque derating on
-    pub derating: bool,
-}
-
-impl Conditions {
-    /// From the study's conditions.
-    pub fn from_run(c: &RunConditions) -> Self {
-        Self {
-            ambient_c: c.ambient_c,
-            initial_temp_c: c.initial_temp_c,
-            motor_min_flow_lpm: c.motor_min_flow_lpm,
-            inverter_min_flow_lpm: c.inverter_min_flow_lpm,
-            motor_max_inlet_c: c.motor_max_inlet_c,
-            inverter_max_inlet_c: c.inverter_max_inlet_c,
-            fan: c.fan,
-            derating: c.derating.enabled,
-        }
-    }
-
-    /// To the study's conditions.
-    pub fn to_run(&self) -> RunConditions {
-        let mut c = RunConditions {
-            ambient_c: self.ambient_c,
-            initial_temp_c: self.initial_temp_c,
-            motor_min_flow_lpm: self.motor_min_flow_lpm,
-            inverter_min_flow_lpm: self.inverter_min_flow_lpm,
-            motor_max_inlet_c: self.motor_max_inlet_c,
-            inverter_max_inlet_c: self.inverter_max_inlet_c,
-            fan: self.fan,
-            ..RunConditions::default()
-        };
-        c.derating.enabled = self.derating;
-        c
-    }
-}
+pub use evtms_study::run::ConditionSettings as Conditions;
 
 /// `resources/evtms-fmu.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

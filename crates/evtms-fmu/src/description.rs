@@ -1,7 +1,7 @@
 //! `modelDescription.xml` for FMI 2.0 and FMI 3.0 from the variable list.
 
 use crate::config::FmuConfig;
-use crate::variables::{Causality, Variability, Variables};
+use crate::variables::{Causality, Variables};
 use std::fmt::Write;
 
 /// The FMI units used by the variables, with their SI base units: (name, base-unit
@@ -23,23 +23,6 @@ const UNITS: [(&str, &str); 11] = [
 /// XML-escapes text for an attribute value.
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-fn causality(c: Causality) -> &'static str {
-    match c {
-        Causality::Independent => "independent",
-        Causality::Input => "input",
-        Causality::Parameter => "parameter",
-        Causality::Output => "output",
-    }
-}
-
-fn variability(v: Variability) -> &'static str {
-    match v {
-        Variability::Fixed => "fixed",
-        Variability::Tunable => "tunable",
-        Variability::Continuous => "continuous",
-    }
 }
 
 /// Shortest exact text of an f64.
@@ -105,8 +88,8 @@ pub fn fmi2(cfg: &FmuConfig, vars: &Variables, stop_time: f64) -> String {
             r#"    <ScalarVariable name="{}" valueReference="{}" causality="{}" variability="{}"{initial} description="{}">"#,
             esc(&v.name),
             v.vr,
-            causality(v.causality),
-            variability(v.variability),
+            v.causality.name(),
+            v.variability.name(),
             esc(&v.description)
         );
         let start = v.start.map(|s| format!(r#" start="{}""#, num(s))).unwrap_or_default();
@@ -161,8 +144,8 @@ pub fn fmi3(cfg: &FmuConfig, vars: &Variables, stop_time: f64) -> String {
             r#"    <Float64 name="{}" valueReference="{}" causality="{}" variability="{}"{initial}{start} unit="{}" description="{}"/>"#,
             esc(&v.name),
             v.vr,
-            causality(v.causality),
-            variability(v.variability),
+            v.causality.name(),
+            v.variability.name(),
             esc(v.unit),
             esc(&v.description)
         );
@@ -178,4 +161,32 @@ pub fn fmi3(cfg: &FmuConfig, vars: &Variables, stop_time: f64) -> String {
     let _ = writeln!(x, "  </ModelStructure>");
     let _ = writeln!(x, "</fmiModelDescription>");
     x
+}
+
+/// `documentation/index.html`: the variables in a table.
+pub fn documentation(cfg: &FmuConfig, vars: &Variables) -> String {
+    let mut h = format!(
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{id}</title></head><body>\n<h1>{id}</h1>\n\
+         <p>evtms {ver}: layout {layout}, part {part}, internal step {step} ms. See docs/fmu.md of evtms.</p>\n\
+         <table border=\"1\"><tr><th>vr</th><th>name</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n",
+        id = esc(&cfg.model_identifier),
+        ver = env!("CARGO_PKG_VERSION"),
+        layout = esc(&cfg.layout_name),
+        part = cfg.part.name(),
+        step = cfg.step_s * 1e3
+    );
+    for v in &vars.list {
+        let s = v.start.map(|s| s.to_string()).unwrap_or_default();
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{s}</td><td>{}</td></tr>",
+            v.vr,
+            esc(&v.name),
+            v.causality.name(),
+            esc(v.unit),
+            esc(&v.description)
+        );
+    }
+    h.push_str("</table></body></html>\n");
+    h
 }

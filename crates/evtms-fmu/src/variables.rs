@@ -6,11 +6,9 @@
 //! integrals).
 
 use crate::config::{DriveInput, Part};
+use evtms_core::powertrain::WHEEL_NAMES as WHEELS;
 use evtms_core::system::Observed;
 use evtms_core::tms::coupled::CoupledModel;
-
-/// Wheel station names in state order, as in every column name.
-pub const WHEELS: [&str; 4] = ["FL", "FR", "RL", "RR"];
 
 /// FMI causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -25,6 +23,18 @@ pub enum Causality {
     Output,
 }
 
+impl Causality {
+    /// The FMI attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Causality::Independent => "independent",
+            Causality::Input => "input",
+            Causality::Parameter => "parameter",
+            Causality::Output => "output",
+        }
+    }
+}
+
 /// FMI variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
@@ -34,6 +44,17 @@ pub enum Variability {
     Tunable,
     /// any time
     Continuous,
+}
+
+impl Variability {
+    /// The FMI attribute value.
+    pub fn name(self) -> &'static str {
+        match self {
+            Variability::Fixed => "fixed",
+            Variability::Tunable => "tunable",
+            Variability::Continuous => "continuous",
+        }
+    }
 }
 
 /// What an input sets.

@@ -1,6 +1,7 @@
 //! Driving cycles: the built-in traces (embedded from `resources/cycles`) and user CSV files
 //! with the header `time_s,speed_kmh[,grade_pct]`.
 
+use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
 use evtms_core::cycle::{CycleError, DriveCycle};
 use std::path::Path;
@@ -74,15 +75,9 @@ pub fn load_cycle(spec: &str) -> Result<DriveCycle, InputError> {
 /// Parses cycle CSV text; `origin` names the source in errors. Lines starting with `#` are
 /// comments.
 pub fn parse_cycle_text(origin: &str, name: &str, text: &str) -> Result<DriveCycle, InputError> {
-    if text.trim().is_empty() {
-        return Err(InputError::new(origin, "file is empty (expected a header `time_s,speed_kmh`)"));
-    }
-    let mut rdr = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
-    let header_line =
-        text.lines().position(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty()).unwrap_or(0) + 1;
-    let headers =
-        rdr.headers().map_err(|e| InputError::at(origin, header_line, format!("cannot read header: {e}")))?.clone();
-    let find = |col: &str| headers.iter().position(|h| h == col);
+    let mut csv = CsvText::open(origin, text, "file is empty (expected a header `time_s,speed_kmh`)")?;
+    let (headers, header_line) = (csv.headers.clone(), csv.header_line);
+    let find = |col: &str| csv.find(col);
     let known = ["time_s", "speed_kmh", "grade_pct"];
     if let Some(unknown) = headers.iter().find(|h| !known.contains(h)) {
         return Err(InputError::at(
@@ -95,13 +90,10 @@ pub fn parse_cycle_text(origin: &str, name: &str, text: &str) -> Result<DriveCyc
     let iv = find("speed_kmh").ok_or_else(|| InputError::at(origin, header_line, "missing column `speed_kmh`"))?;
     let ig = find("grade_pct");
     let (mut time, mut speed, mut grade, mut lines) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for rec in rdr.records() {
+    for rec in csv.reader.records() {
         let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
-        let num = |i: usize, col: &str| -> Result<f64, InputError> {
-            let s = rec.get(i).unwrap_or("");
-            s.parse::<f64>().map_err(|_| InputError::at(origin, line, format!("`{s}` in column {col} is not a number")))
-        };
+        let line = line_of(&rec);
+        let num = |i: usize, col: &str| number(origin, line, &rec, i, col);
         time.push(num(it, "time_s")?);
         speed.push(num(iv, "speed_kmh")? / 3.6);
         if let Some(ig) = ig {

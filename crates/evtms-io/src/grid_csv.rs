@@ -2,6 +2,7 @@
 //! rectangular grid exactly once, in any order. Used by efficiency maps of motors, inverters
 //! and pumps.
 
+use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
 use std::collections::BTreeMap;
 
@@ -27,34 +28,17 @@ pub fn read_grid(
     value_cols: &[&str],
     check: impl Fn(usize, f64) -> Option<String>,
 ) -> Result<GridCsv, InputError> {
-    if text.trim().is_empty() {
-        return Err(InputError::new(origin, "file is empty"));
-    }
-    let mut rdr = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
-    let headers = rdr.headers().map_err(|e| InputError::new(origin, e.to_string()))?.clone();
-    let hl = text.lines().position(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty()).unwrap_or(0) + 1;
+    let mut csv = CsvText::open(origin, text, "file is empty")?;
     let names: Vec<&str> = [x_col, y_col].into_iter().chain(value_cols.iter().copied()).collect();
-    let col: Vec<usize> = names
-        .iter()
-        .map(|n| {
-            headers
-                .iter()
-                .position(|h| h == *n)
-                .ok_or_else(|| InputError::at(origin, hl, format!("missing column `{n}` (need {})", names.join(", "))))
-        })
-        .collect::<Result<_, _>>()?;
+    let col = csv.columns(origin, &names)?;
     let mut points: BTreeMap<(u64, u64), Vec<f64>> = BTreeMap::new();
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
-    for rec in rdr.records() {
-        let rec = rec
-            .map_err(|e| InputError::at(origin, e.position().map(|p| p.line() as usize).unwrap_or(0), e.to_string()))?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+    for rec in csv.reader.records() {
+        let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
+        let line = line_of(&rec);
         let mut v = vec![0.0f64; names.len()];
         for k in 0..names.len() {
-            let s = rec.get(col[k]).unwrap_or("");
-            v[k] = s
-                .parse()
-                .map_err(|_| InputError::at(origin, line, format!("`{s}` in column {} is not a number", names[k])))?;
+            v[k] = number(origin, line, &rec, col[k], names[k])?;
             if !v[k].is_finite() {
                 return Err(InputError::at(origin, line, format!("{} is not finite", names[k])));
             }

@@ -13,6 +13,7 @@
 
 pub mod components;
 pub mod csv_sink;
+mod csv_text;
 pub mod cycles;
 pub mod error;
 pub mod grid_csv;

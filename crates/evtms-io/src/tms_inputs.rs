@@ -6,6 +6,7 @@
 //! FR RL RR), `speed_kmh`, and optionally `ambient_c` and `fan_cmd`; values are linear between
 //! rows; `#` starts a comment line.
 
+use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
 use evtms_core::powertrain::{N_WHEELS, WHEEL_NAMES};
 use evtms_core::tms::TmsInputs;
@@ -31,14 +32,8 @@ pub fn load_tms_inputs(path: &Path, ambient_c: f64) -> Result<InputTable, InputE
 
 /// Parses a TMS input table.
 pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<InputTable, InputError> {
-    if text.trim().is_empty() {
-        return Err(InputError::new(origin, "file is empty (expected a header time_s,motor_FL_heat_w,…)"));
-    }
-    let mut rdr = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
-    let header_line =
-        text.lines().position(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty()).unwrap_or(0) + 1;
-    let headers =
-        rdr.headers().map_err(|e| InputError::at(origin, header_line, format!("cannot read header: {e}")))?.clone();
+    let mut csv = CsvText::open(origin, text, "file is empty (expected a header time_s,motor_FL_heat_w,…)")?;
+    let (headers, header_line) = (csv.headers.clone(), csv.header_line);
     let mut known = columns();
     known.push("fan_cmd".into());
     if let Some(unknown) = headers.iter().find(|h| !known.iter().any(|k| k == h)) {
@@ -51,7 +46,7 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
             ),
         ));
     }
-    let find = |col: &str| headers.iter().position(|h| h == col);
+    let find = |col: &str| csv.find(col);
     let need =
         |col: &str| find(col).ok_or_else(|| InputError::at(origin, header_line, format!("missing column `{col}`")));
     let it = need("time_s")?;
@@ -65,17 +60,14 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
     let (ia, ifan) = (find("ambient_c"), find("fan_cmd"));
     let mut time: Vec<f64> = Vec::new();
     let mut rows = Vec::new();
-    for rec in rdr.records() {
+    for rec in csv.reader.records() {
         let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+        let line = line_of(&rec);
         let num = |i: usize, lo: f64, hi: f64| -> Result<f64, InputError> {
             let col = &headers[i];
-            let s = rec.get(i).unwrap_or("");
-            let v: f64 = s
-                .parse()
-                .map_err(|_| InputError::at(origin, line, format!("`{s}` in column {col} is not a number")))?;
+            let v = number(origin, line, &rec, i, col)?;
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return Err(InputError::at(origin, line, format!("{col} = {s}: must lie in {lo}…{hi}")));
+                return Err(InputError::at(origin, line, format!("{col} = {}: must lie in {lo}…{hi}", &rec[i])));
             }
             Ok(v)
         };

@@ -21,7 +21,7 @@ use evtms_core::powertrain::N_WHEELS;
 use serde::Serialize;
 
 /// Wheel station names, in state order.
-pub const WHEELS: [&str; N_WHEELS] = ["FL", "FR", "RL", "RR"];
+pub use evtms_core::powertrain::WHEEL_NAMES as WHEELS;
 
 /// What a missing input (no fresh datagram for this step) is set to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

@@ -16,7 +16,7 @@ use evtms_io::vehicle::VehicleConfig;
 use evtms_solve::RosOptions;
 use evtms_solve::run::{RunError, RunOptions, RunReport, run_offline};
 use evtms_solve::sink::{Sink, Tee};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Conditions of a run.
@@ -66,6 +66,61 @@ impl Default for RunConditions {
                 ..Default::default()
             },
         }
+    }
+}
+
+/// The run conditions a user sets (command-line options, FMU resources), without the
+/// integrator settings: what [`RunConditions`] is built from, and what can be stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionSettings {
+    /// ambient temperature \[°C\]
+    pub ambient_c: f64,
+    /// initial temperature of everything (absent: ambient) \[°C\]
+    pub initial_temp_c: Option<f64>,
+    /// minimum flow per motor (absent: the component library's) \[l/min\]
+    pub motor_min_flow_lpm: Option<f64>,
+    /// minimum flow per inverter (absent: the library's) \[l/min\]
+    pub inverter_min_flow_lpm: Option<f64>,
+    /// motor inlet derating limit (absent: the library's) \[°C\]
+    pub motor_max_inlet_c: Option<f64>,
+    /// inverter inlet derating limit (absent: the library's) \[°C\]
+    pub inverter_max_inlet_c: Option<f64>,
+    /// radiator fan command 0…1
+    pub fan: f64,
+    /// motor torque derating on
+    pub derating: bool,
+}
+
+impl ConditionSettings {
+    /// From the study's conditions.
+    pub fn from_run(c: &RunConditions) -> Self {
+        Self {
+            ambient_c: c.ambient_c,
+            initial_temp_c: c.initial_temp_c,
+            motor_min_flow_lpm: c.motor_min_flow_lpm,
+            inverter_min_flow_lpm: c.inverter_min_flow_lpm,
+            motor_max_inlet_c: c.motor_max_inlet_c,
+            inverter_max_inlet_c: c.inverter_max_inlet_c,
+            fan: c.fan,
+            derating: c.derating.enabled,
+        }
+    }
+
+    /// To the study's conditions.
+    pub fn to_run(&self) -> RunConditions {
+        let mut c = RunConditions {
+            ambient_c: self.ambient_c,
+            initial_temp_c: self.initial_temp_c,
+            motor_min_flow_lpm: self.motor_min_flow_lpm,
+            inverter_min_flow_lpm: self.inverter_min_flow_lpm,
+            motor_max_inlet_c: self.motor_max_inlet_c,
+            inverter_max_inlet_c: self.inverter_max_inlet_c,
+            fan: self.fan,
+            ..RunConditions::default()
+        };
+        c.derating.enabled = self.derating;
+        c
     }
 }
 

@@ -1,7 +1,7 @@
 //! Run conditions shared by `evtms run` and `evtms compare`, validated once.
 
 use crate::UsageError;
-use evtms_study::run::RunConditions;
+use evtms_study::run::{ConditionSettings, RunConditions};
 use std::path::PathBuf;
 
 /// Conditions of coupled runs (defaults: the paper's section 4).
@@ -102,7 +102,7 @@ impl ConditionArgs {
         }
         check("fan", self.fan, 0.0, 1.0, "")?;
         check("rtol", self.rtol, 1e-8, 1e-3, "")?;
-        let mut c = RunConditions {
+        let mut c = ConditionSettings {
             ambient_c: self.ambient_c,
             initial_temp_c: self.initial_temp_c,
             motor_min_flow_lpm: self.motor_min_flow_lpm,
@@ -110,9 +110,9 @@ impl ConditionArgs {
             motor_max_inlet_c: self.motor_max_inlet_c,
             inverter_max_inlet_c: self.inverter_max_inlet_c,
             fan: self.fan,
-            ..RunConditions::default()
-        };
-        c.derating.enabled = self.derating;
+            derating: self.derating,
+        }
+        .to_run();
         c.ros.atol_scale = self.rtol / c.ros.rtol;
         c.ros.rtol = self.rtol;
         Ok(c)

@@ -2,12 +2,13 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
+use crate::output::ScratchDir;
 use anyhow::{Context, Result};
 use evtms_fmu::config::{
     COMPONENTS_FILE, CONFIG_FILE, Conditions, DriveInput, FmuConfig, LAYOUT_FILE, Part, VEHICLE_FILE, model_identifier,
     new_token, write_resources,
 };
-use evtms_fmu::variables::{Causality, Variability};
+use evtms_fmu::variables::Causality;
 use evtms_fmu::{Instance, Setup, description};
 use evtms_io::layouts::load_layout;
 use std::io::Write;
@@ -176,7 +177,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     // the resources, staged and loaded exactly as an instance will load them
     let stage = std::env::temp_dir().join(format!("evtms-fmu-{}", std::process::id()));
-    let _cleanup = RemoveOnDrop(stage.clone());
+    let _cleanup = ScratchDir(stage.clone());
     let res = stage.join("resources");
     write_resources(&res, &config, &loaded.text, &components, vehicle_text.as_deref())
         .with_context(|| format!("writing {}", res.display()))?;
@@ -190,17 +191,7 @@ pub fn run(a: Args) -> Result<()> {
     if a.list {
         println!("{:>4}  {:<34} {:<11} {:<10} {:<7} description", "vr", "name", "causality", "variab.", "unit");
         for v in &vars.list {
-            let c = match v.causality {
-                Causality::Independent => "independent",
-                Causality::Input => "input",
-                Causality::Parameter => "parameter",
-                Causality::Output => "output",
-            };
-            let var = match v.variability {
-                Variability::Fixed => "fixed",
-                Variability::Tunable => "tunable",
-                Variability::Continuous => "continuous",
-            };
+            let (c, var) = (v.causality.name(), v.variability.name());
             let start = v.start.map(|s| format!(" (start {s})")).unwrap_or_default();
             println!("{:>4}  {:<34} {:<11} {:<10} {:<7} {}{start}", v.vr, v.name, c, var, v.unit, v.description);
         }
@@ -236,7 +227,7 @@ pub fn run(a: Args) -> Result<()> {
                 add(&format!("resources/{f}"), &std::fs::read(&p)?, 0o644)?;
             }
         }
-        add("documentation/index.html", documentation(&config, vars).as_bytes(), 0o644)?;
+        add("documentation/index.html", description::documentation(&config, vars).as_bytes(), 0o644)?;
         z.finish()?;
         Ok(())
     })();
@@ -274,41 +265,4 @@ fn stripped(lib: &Path, stage: &Path) -> Result<Vec<u8>> {
         .unwrap_or(false);
     let src = if ok { copy } else { lib.to_path_buf() };
     std::fs::read(&src).with_context(|| format!("reading {}", src.display()))
-}
-
-/// `documentation/index.html`: the variables in a table.
-fn documentation(cfg: &FmuConfig, vars: &evtms_fmu::variables::Variables) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
-    let mut h = format!(
-        "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>{id}</title></head><body>\n<h1>{id}</h1>\n\
-         <p>evtms {ver}: layout {layout}, part {part}, internal step {step} ms. See docs/fmu.md of evtms.</p>\n\
-         <table border=\"1\"><tr><th>vr</th><th>name</th><th>causality</th><th>unit</th><th>start</th><th>description</th></tr>\n",
-        id = esc(&cfg.model_identifier),
-        ver = env!("CARGO_PKG_VERSION"),
-        layout = esc(&cfg.layout_name),
-        part = cfg.part.name(),
-        step = cfg.step_s * 1e3
-    );
-    for v in &vars.list {
-        let c = format!("{:?}", v.causality).to_lowercase();
-        let s = v.start.map(|s| s.to_string()).unwrap_or_default();
-        h.push_str(&format!(
-            "<tr><td>{}</td><td>{}</td><td>{c}</td><td>{}</td><td>{s}</td><td>{}</td></tr>\n",
-            v.vr,
-            esc(&v.name),
-            esc(v.unit),
-            esc(&v.description)
-        ));
-    }
-    h.push_str("</table></body></html>\n");
-    h
-}
-
-/// Removes a scratch directory when dropped.
-struct RemoveOnDrop(PathBuf);
-
-impl Drop for RemoveOnDrop {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }

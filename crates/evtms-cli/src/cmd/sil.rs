@@ -4,7 +4,7 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::{out_dir, write_json};
+use crate::output::{ScratchDir, out_dir, write_json};
 use anyhow::{Context, Result, bail};
 use evtms_core::powertrain::CycleDrive;
 use evtms_core::system::Observed;
@@ -148,7 +148,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     // without --out the node files are scratch: removed however the run ends
-    let _scratch = a.out.is_none().then(|| RemoveOnDrop(dir.clone()));
+    let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
     // the reference: the monolithic model with the same fixed step
     let h = a.step_ms * 1e-3;
     let (mut mono, mut xm) = build(&layout, &vehicle, &cycle, &cond);
@@ -258,15 +258,6 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Removes a scratch directory when dropped.
-struct RemoveOnDrop(PathBuf);
-
-impl Drop for RemoveOnDrop {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 /// The CSV time series of a node.
