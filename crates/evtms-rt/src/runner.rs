@@ -218,6 +218,10 @@ pub fn run_rt(
     let mut pacer = Pacer::new(Duration::from_secs_f64(h), opts.spin);
     let mut failed = 0;
     let sample_every = opts.sample_dt.map(|dt| ((dt / h).round() as u64).max(1));
+    // the samples wait in memory reserved here and reach the sink after the loop: no I/O in a
+    // period (the file sinks publish their file at the end anyway)
+    let n_samples = sample_every.map(|e| (n_steps / e) as usize + 1).unwrap_or(0);
+    let mut samples: Vec<f64> = Vec::with_capacity(n_samples * names.len());
     let start = Instant::now();
     if let Some(l) = link.as_deref_mut() {
         l.restart_clock();
@@ -276,7 +280,7 @@ pub fn run_rt(
             l.send(t_new, &out, inputs.safe);
         }
         if sample_now {
-            sink.record(&out)?;
+            samples.extend_from_slice(&out);
         }
         let body = body_start.elapsed();
         match opts.pace {
@@ -292,8 +296,11 @@ pub fn run_rt(
             }
         }
     }
-    sink.end()?;
     let wall = start.elapsed().as_secs_f64();
+    for row in samples.chunks_exact(names.len().max(1)) {
+        sink.record(row)?;
+    }
+    sink.end()?;
     let get = |c: Option<usize>| c.map(|i| out[i]).unwrap_or(f64::NAN);
     Ok(RtReport {
         mode,
