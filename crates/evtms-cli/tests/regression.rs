@@ -15,6 +15,8 @@ use std::path::PathBuf;
 
 const REL: f64 = 1e-9;
 const WALL_KEYS: [&str; 3] = ["wall_time_s", "realtime_factor", "wall_s"];
+/// Keys added after the fixture was recorded.
+const NEW_KEYS: [&str; 1] = ["groups"];
 
 fn fixture(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/regression").join(name)
@@ -37,8 +39,10 @@ fn diff(path: &str, want: &Value, got: &Value, out: &mut Vec<String>) {
                     None => out.push(format!("{path}.{k}: missing")),
                 }
             }
+            // keys added since the fixture (the per-group section of the open core) are
+            // new figures, not changed ones
             for k in b.keys() {
-                if !a.contains_key(k) && !WALL_KEYS.contains(&k.as_str()) {
+                if !a.contains_key(k) && !WALL_KEYS.contains(&k.as_str()) && !NEW_KEYS.contains(&k.as_str()) {
                     out.push(format!("{path}.{k}: new key"));
                 }
             }

@@ -28,6 +28,7 @@
 //! ```
 
 pub mod circuit;
+pub mod component;
 pub mod cycle;
 pub mod fluid;
 pub mod hydraulic;

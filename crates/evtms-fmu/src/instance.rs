@@ -60,12 +60,12 @@ pub struct Instance {
 
 fn starts(setup: &Setup) -> Starts {
     let c = &setup.config.conditions;
-    let lib = &setup.layout.library;
+    let l = &setup.layout;
     Starts {
         ambient_c: c.ambient_c,
         initial_temp_c: c.initial_temp_c.unwrap_or(c.ambient_c),
-        motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(lib.motor.min_flow)),
-        inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(lib.inverter.min_flow)),
+        motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("motor"))),
+        inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("inverter"))),
         fan: c.fan,
     }
 }
@@ -211,8 +211,7 @@ impl Instance {
         let (model, x) = Self::build(&self.setup, &cond, v0);
         self.model = model;
         self.x = x;
-        self.layout_now.library.motor.min_flow = lpm_to_m3s(self.param(ParamKind::MotorMinFlow));
-        self.layout_now.library.inverter.min_flow = lpm_to_m3s(self.param(ParamKind::InverterMinFlow));
+        self.set_min_flows();
         self.t = self.t_start;
         self.setpoint_prev = None;
         self.flows_changed = false;
@@ -246,8 +245,7 @@ impl Instance {
             match kind {
                 InputKind::Torque(w) => torque[w] = val,
                 InputKind::BrakeForce => brake = -val.abs(),
-                InputKind::MotorHeat(w) => u.motor_heat[w] = val.max(0.0),
-                InputKind::InverterHeat(w) => u.inverter_heat[w] = val.max(0.0),
+                InputKind::Heat(slot) => u.heat[slot] = val.max(0.0),
                 InputKind::Speed => u.vehicle_speed = kmh_to_ms(val.max(0.0)),
                 InputKind::Ambient => u.ambient = c_to_k(val),
                 InputKind::Fan => u.fan = val.clamp(0.0, 1.0),
@@ -281,13 +279,19 @@ impl Instance {
             d.command = DriveCommand::Torques { torque, brake_force: brake };
         }
         if self.flows_changed {
-            self.layout_now.library.motor.min_flow = lpm_to_m3s(self.param(ParamKind::MotorMinFlow));
-            self.layout_now.library.inverter.min_flow = lpm_to_m3s(self.param(ParamKind::InverterMinFlow));
+            self.set_min_flows();
             for (b, br) in self.model.tms.net.branches.iter_mut().enumerate() {
                 br.min_flow = self.layout_now.branch_min_flow(b);
             }
             self.flows_changed = false;
         }
+    }
+
+    /// The flow targets of the parameters on the layout in use.
+    fn set_min_flows(&mut self) {
+        let (qm, qi) = (self.param(ParamKind::MotorMinFlow), self.param(ParamKind::InverterMinFlow));
+        self.layout_now.set_group_min_flow("motor", lpm_to_m3s(qm));
+        self.layout_now.set_group_min_flow("inverter", lpm_to_m3s(qi));
     }
 
     /// Sets a real variable.
@@ -316,7 +320,7 @@ impl Instance {
             Role::Input(_, InputKind::Ambient) | Role::Parameter(_, ParamKind::Ambient | ParamKind::InitialTemp) => {
                 Some((-40.0, 90.0, "must lie in -40…90 °C"))
             }
-            Role::Input(_, InputKind::MotorHeat(_) | InputKind::InverterHeat(_)) => {
+            Role::Input(_, InputKind::Heat(_)) => {
                 Some((0.0, 1e6, "must lie in 0…1e6 W"))
             }
             Role::Input(_, InputKind::Speed | InputKind::SpeedSetpoint) => {

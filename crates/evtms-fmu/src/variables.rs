@@ -60,10 +60,8 @@ impl Variability {
 /// What an input sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum InputKind {
-    /// heat power of a motor \[W\]
-    MotorHeat(usize),
-    /// heat power of an inverter \[W\]
-    InverterHeat(usize),
+    /// heat power of a heated component, by heat input of the model \[W\]
+    Heat(usize),
     /// vehicle speed (ram air, convection) \[km/h\]
     Speed,
     /// vehicle speed set point of the driver model \[km/h\]
@@ -260,21 +258,9 @@ impl Variables {
         let mut inputs: Vec<(String, InputKind, f64, String)> = Vec::new();
         match part {
             Part::Tms => {
-                for (w, n) in WHEELS.iter().enumerate() {
-                    inputs.push((
-                        format!("motor_{n}_heat_w"),
-                        InputKind::MotorHeat(w),
-                        0.0,
-                        format!("heat power of motor {n}"),
-                    ));
-                }
-                for (w, n) in WHEELS.iter().enumerate() {
-                    inputs.push((
-                        format!("inverter_{n}_heat_w"),
-                        InputKind::InverterHeat(w),
-                        0.0,
-                        format!("heat power of inverter {n}"),
-                    ));
+                for (slot, h) in model.tms.heat_inputs.iter().enumerate() {
+                    let who = h.name.trim_end_matches("_heat_w").replace('_', " ");
+                    inputs.push((h.name.clone(), InputKind::Heat(slot), 0.0, format!("heat power of {who}")));
                 }
                 inputs.push(("speed_kmh".into(), InputKind::Speed, 0.0, "vehicle speed (ram air, convection)".into()));
                 inputs.push(("ambient_c".into(), InputKind::Ambient, starts.ambient_c, "ambient temperature".into()));

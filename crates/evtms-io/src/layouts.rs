@@ -27,14 +27,14 @@
 //! ]
 //! ```
 
-use crate::components::load_components;
+use crate::components::{load_components, read_value};
 use crate::error::{InputError, line_of, toml_error};
-use evtms_core::circuit::{BranchSpec, ElementSpec, Layout, NamedElement, NodeSpec, TopologyError};
-use evtms_core::hydraulic::Pipe;
-use evtms_core::powertrain::WHEEL_NAMES;
+use evtms_core::circuit::{BranchSpec, Layout, Library, NamedElement, NodeSpec, TopologyError};
+use evtms_core::component::{Entries, ParamError, ParamSet};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use toml::Spanned;
 
 /// The built-in layouts: name, description, text.
@@ -45,6 +45,9 @@ pub const BUILTIN_LAYOUTS: [(&str, &str); 5] = [
     ("B2", include_str!("../../../resources/layouts/B2.toml")),
     ("B3", include_str!("../../../resources/layouts/B3.toml")),
 ];
+
+/// Largest layout file read \[bytes\].
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -83,59 +86,7 @@ struct BranchToml {
     name: Spanned<String>,
     from: Spanned<String>,
     to: Spanned<String>,
-    elements: Vec<Spanned<ElementToml>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ElementToml {
-    kind: Spanned<String>,
-    name: Spanned<String>,
-    length_m: Option<Spanned<f64>>,
-    diameter_mm: Option<Spanned<f64>>,
-    minor_loss: Option<Spanned<f64>>,
-    wall_compliance_per_mpa: Option<Spanned<f64>>,
-    wheel: Option<Spanned<String>>,
-    model: Option<Spanned<String>>,
-    serves: Option<Vec<Spanned<String>>>,
-}
-
-/// Element kinds and the keys each takes besides `kind` and `name`.
-const KINDS: [(&str, &[&str], &[&str]); 5] = [
-    ("pipe", &["length_m", "diameter_mm"], &["minor_loss", "wall_compliance_per_mpa"]),
-    ("motor", &["wheel"], &[]),
-    ("inverter", &["wheel"], &[]),
-    ("radiator", &[], &[]),
-    ("pump", &["model", "serves"], &[]),
-];
-
-impl ElementToml {
-    /// Keys present (besides kind and name), with their spans.
-    fn present(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
-        let mut v = Vec::new();
-        if let Some(x) = &self.length_m {
-            v.push(("length_m", x.span()));
-        }
-        if let Some(x) = &self.diameter_mm {
-            v.push(("diameter_mm", x.span()));
-        }
-        if let Some(x) = &self.minor_loss {
-            v.push(("minor_loss", x.span()));
-        }
-        if let Some(x) = &self.wall_compliance_per_mpa {
-            v.push(("wall_compliance_per_mpa", x.span()));
-        }
-        if let Some(x) = &self.wheel {
-            v.push(("wheel", x.span()));
-        }
-        if let Some(x) = &self.model {
-            v.push(("model", x.span()));
-        }
-        if let Some(x) = &self.serves {
-            v.push(("serves", x.first().map(|s| s.span()).unwrap_or(self.name.span())));
-        }
-        v
-    }
+    elements: Vec<Spanned<toml::Table>>,
 }
 
 /// A layout and where it came from.
@@ -168,7 +119,7 @@ pub fn load_layout(spec: &str, components: Option<&Path>) -> Result<LoadedLayout
             format!("no built-in layout of that name ({}) and no such file", builtin_layout_names().join(", ")),
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(spec, format!("cannot read: {e}")))?;
+    let text = crate::read_text(path, MAX_FILE_BYTES)?;
     let layout = parse_layout(spec, &text, path.parent(), components)?;
     Ok(LoadedLayout { layout, origin: spec.to_string(), text })
 }
@@ -182,13 +133,6 @@ pub fn parse_layout(
     components: Option<&Path>,
 ) -> Result<Layout, InputError> {
     let t: LayoutToml = toml::from_str(text).map_err(|e| toml_error(origin, text, &e))?;
-    let at = |span: std::ops::Range<usize>, msg: String| {
-        if span.is_empty() && span.start == 0 {
-            InputError::new(origin, msg)
-        } else {
-            InputError::at(origin, line_of(text, span.start), msg)
-        }
-    };
     let lib_path = components.map(Path::to_path_buf).or_else(|| {
         t.components.as_ref().map(|p| match base {
             Some(b) if p.is_relative() => b.join(p),
@@ -196,7 +140,34 @@ pub fn parse_layout(
         })
     });
     let library = load_components(lib_path.as_deref())?;
+    parse_layout_with(origin, text, t, base, library)
+}
 
+/// Parses layout TOML with the library `library`.
+pub fn parse_layout_text_with(
+    origin: &str,
+    text: &str,
+    base: Option<&Path>,
+    library: Library,
+) -> Result<Layout, InputError> {
+    let t: LayoutToml = toml::from_str(text).map_err(|e| toml_error(origin, text, &e))?;
+    parse_layout_with(origin, text, t, base, library)
+}
+
+fn parse_layout_with(
+    origin: &str,
+    text: &str,
+    t: LayoutToml,
+    base: Option<&Path>,
+    library: Library,
+) -> Result<Layout, InputError> {
+    let at = |span: std::ops::Range<usize>, msg: String| {
+        if span.is_empty() && span.start == 0 {
+            InputError::new(origin, msg)
+        } else {
+            InputError::at(origin, line_of(text, span.start), msg)
+        }
+    };
     // nodes
     let mut node_index = BTreeMap::new();
     let mut nodes = Vec::new();
@@ -205,8 +176,11 @@ pub fn parse_layout(
             return Err(at(n.name.span(), format!("duplicate node name `{}`", n.name.get_ref())));
         }
         let v = *n.volume_l.get_ref();
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(at(n.volume_l.span(), format!("node `{}`: volume_l = {v} must be ≥ 0", n.name.get_ref())));
+        if !(v.is_finite() && (0.0..=1000.0).contains(&v)) {
+            return Err(at(
+                n.volume_l.span(),
+                format!("node `{}`: volume_l = {v} must lie in 0…1000", n.name.get_ref()),
+            ));
         }
         nodes.push(NodeSpec { name: n.name.get_ref().clone(), volume: v * 1e-3, elastic: n.elastic });
     }
@@ -220,6 +194,7 @@ pub fn parse_layout(
             return Err(at(b.name.span(), format!("duplicate branch name `{}`", b.name.get_ref())));
         }
     }
+    let branch_names: Vec<String> = t.branch.iter().map(|b| b.name.get_ref().clone()).collect();
     let mut element_names: BTreeMap<String, ()> = BTreeMap::new();
     let mut branches = Vec::new();
     let mut lines: BTreeMap<String, usize> = BTreeMap::new();
@@ -238,105 +213,63 @@ pub fn parse_layout(
         let mut elements = Vec::new();
         for se in &b.elements {
             let e = se.get_ref();
-            let name = &e.name;
-            let n = name.get_ref();
-            let Some((kind, required, optional)) = KINDS.iter().find(|(k, _, _)| k == e.kind.get_ref()) else {
-                let known: Vec<&str> = KINDS.iter().map(|k| k.0).collect();
+            let span = se.span();
+            let word = |key: &str| match e.get(key) {
+                Some(toml::Value::String(s)) => Ok(Some(s.clone())),
+                None => Ok(None),
+                Some(_) => Err(at(span.clone(), format!("element key `{key}` must be a string"))),
+            };
+            let Some(n) = word("name")? else {
+                return Err(at(span.clone(), "element needs `name`".into()));
+            };
+            let Some(kind) = word("kind")? else {
+                return Err(at(span.clone(), format!("element `{n}` needs `kind` ({})", library.registry.names())));
+            };
+            let Some(ty) = library.registry.get(&kind) else {
                 return Err(at(
-                    e.kind.span(),
-                    format!("element `{n}`: unknown kind `{}` (known: {})", e.kind.get_ref(), known.join(", ")),
+                    span.clone(),
+                    format!("element `{n}`: unknown kind `{kind}` (known: {})", library.registry.names()),
                 ));
             };
-            let present = e.present();
-            for (key, span) in &present {
-                if !required.contains(key) && !optional.contains(key) {
-                    return Err(at(
-                        span.clone(),
-                        format!("element `{n}`: key `{key}` does not apply to kind `{kind}`"),
-                    ));
-                }
-            }
-            for key in *required {
-                if !present.iter().any(|(k, _)| k == key) {
-                    return Err(at(name.span(), format!("element `{n}` (kind `{kind}`) needs `{key}`")));
-                }
-            }
             if element_names.insert(n.clone(), ()).is_some() {
-                return Err(at(name.span(), format!("duplicate element name `{n}`")));
+                return Err(at(span.clone(), format!("duplicate element name `{n}`")));
             }
-            let wheel = |w: &Spanned<String>| {
-                WHEEL_NAMES.iter().position(|x| x == w.get_ref()).ok_or_else(|| {
-                    at(w.span(), format!("element `{n}`: wheel `{}` is not one of FL, FR, RL, RR", w.get_ref()))
-                })
-            };
-            let positive = |v: &Spanned<f64>, key: &str| {
-                let x = *v.get_ref();
-                if x.is_finite() && x > 0.0 {
-                    Ok(x)
+            let model = word("model")?;
+            let named = ty.entries() == Entries::Named;
+            if named && model.is_none() {
+                return Err(at(span.clone(), format!("element `{n}` (kind `{kind}`) needs `model`")));
+            }
+            let specs = ty.element_params();
+            let mut params = ParamSet::new();
+            for (key, v) in e {
+                if matches!(key.as_str(), "name" | "kind") || (named && key == "model") {
+                    continue;
+                }
+                let Some(spec) = specs.iter().find(|s| s.key == key) else {
+                    return Err(at(span.clone(), format!("element `{n}`: key `{key}` does not apply to kind `{kind}`")));
+                };
+                read_value(&mut params, spec, v, base).map_err(|e| at(span.clone(), element_msg(&n, &kind, &e)))?;
+            }
+            params.complete(specs).map_err(|e| {
+                let msg = if e.message == "is required" {
+                    format!("element `{n}` (kind `{kind}`) needs `{}`", e.key)
                 } else {
-                    Err(at(v.span(), format!("element `{n}`: {key} = {x} must be > 0")))
-                }
-            };
-            let spec = match *kind {
-                "pipe" => {
-                    let k = e.minor_loss.as_ref().map(|m| (*m.get_ref(), m.span())).unwrap_or((0.0, 0..0));
-                    if !(k.0.is_finite() && k.0 >= 0.0) {
-                        return Err(at(k.1, format!("element `{n}`: minor_loss = {} must be ≥ 0", k.0)));
-                    }
-                    let wc = match &e.wall_compliance_per_mpa {
-                        Some(w) if !(w.get_ref().is_finite() && *w.get_ref() >= 0.0) => {
-                            return Err(at(w.span(), format!("element `{n}`: wall_compliance_per_mpa must be ≥ 0")));
-                        }
-                        Some(w) => *w.get_ref() * 1e-6,
-                        None => library.hose.wall_compliance,
-                    };
-                    ElementSpec::Pipe {
-                        pipe: Pipe {
-                            length: positive(e.length_m.as_ref().expect("required"), "length_m")?,
-                            diameter: positive(e.diameter_mm.as_ref().expect("required"), "diameter_mm")? * 1e-3,
-                            minor_loss: k.0,
-                            wall_compliance: wc,
-                        },
-                    }
-                }
-                "motor" => ElementSpec::Motor { wheel: wheel(e.wheel.as_ref().expect("required"))? },
-                "inverter" => ElementSpec::Inverter { wheel: wheel(e.wheel.as_ref().expect("required"))? },
-                "radiator" => ElementSpec::Radiator,
-                _ => {
-                    let model = e.model.as_ref().expect("required");
-                    if !library.pumps.contains_key(model.get_ref()) {
-                        let known: Vec<&str> = library.pumps.keys().map(String::as_str).collect();
-                        return Err(at(
-                            model.span(),
-                            format!(
-                                "pump `{n}`: unknown model `{}` (library has: {})",
-                                model.get_ref(),
-                                known.join(", ")
-                            ),
-                        ));
-                    }
-                    let mut s = Vec::new();
-                    for sv in e.serves.as_ref().expect("required") {
-                        let bi = branch_index.get(sv.get_ref()).copied().ok_or_else(|| {
-                            at(sv.span(), format!("pump `{n}` serves branch `{}`, which does not exist", sv.get_ref()))
-                        })?;
-                        s.push(bi);
-                    }
-                    if s.is_empty() {
-                        return Err(at(name.span(), format!("pump `{n}`: `serves` lists no branch")));
-                    }
-                    ElementSpec::Pump { model: model.get_ref().clone(), serves: s }
-                }
-            };
-            lines.insert(format!("element:{n}"), line_of(text, name.span().start));
-            elements.push(NamedElement { name: n.clone(), spec });
+                    element_msg(&n, &kind, &e)
+                };
+                at(span.clone(), msg)
+            })?;
+            let component = library
+                .build(&kind, model.as_deref(), &params, &n, &branch_names)
+                .map_err(|e| at(span.clone(), format!("element `{n}`: {e}")))?;
+            lines.insert(format!("element:{n}"), line_of(text, span.start));
+            elements.push(NamedElement { name: n, kind, entry: model.filter(|_| named), params, component });
         }
         branches.push(BranchSpec { name: b.name.get_ref().clone(), from, to, elements });
     }
     for n in &t.node {
         lines.insert(format!("node:{}", n.name.get_ref()), line_of(text, n.name.span().start));
     }
-    let layout = Layout { name: t.name, description: t.description, nodes, branches, library };
+    let layout = Layout { name: t.name, description: t.description, nodes, branches, library: Arc::new(library) };
     layout.check().map_err(|e| {
         let line = match &e {
             TopologyError::Dangling { node, .. } | TopologyError::RigidNode(node) => lines.get(&format!("node:{node}")),
@@ -347,9 +280,7 @@ pub fn parse_layout(
                 let first = loop_.split('`').nth(1).unwrap_or("");
                 lines.get(&format!("branch:{first}"))
             }
-            TopologyError::UnknownPumpModel { pump, .. } | TopologyError::PumpServesNothing(pump) => {
-                lines.get(&format!("element:{pump}"))
-            }
+            TopologyError::PumpServesNothing(e) | TopologyError::Uncooled(e) => lines.get(&format!("element:{e}")),
             _ => None,
         };
         match line {
@@ -358,4 +289,8 @@ pub fn parse_layout(
         }
     })?;
     Ok(layout)
+}
+
+fn element_msg(name: &str, kind: &str, e: &ParamError) -> String {
+    format!("element `{name}` (kind `{kind}`): `{}` {}", e.key, e.message)
 }

@@ -26,3 +26,16 @@ pub mod tms_inputs;
 pub mod vehicle;
 
 pub use error::InputError;
+
+/// Reads a text file of at most `max` bytes; errors name the path.
+pub fn read_text(path: &std::path::Path, max: u64) -> Result<String, InputError> {
+    use std::io::Read;
+    let origin = path.display().to_string();
+    let f = std::fs::File::open(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
+    let mut text = String::new();
+    f.take(max + 1).read_to_string(&mut text).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
+    if text.len() as u64 > max {
+        return Err(InputError::new(&origin, format!("larger than the limit of {max} bytes")));
+    }
+    Ok(text)
+}

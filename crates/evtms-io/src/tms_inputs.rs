@@ -8,33 +8,41 @@
 
 use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
-use evtms_core::powertrain::{N_WHEELS, WHEEL_NAMES};
+use evtms_core::powertrain::WHEEL_NAMES;
 use evtms_core::tms::TmsInputs;
 use evtms_core::tms::coupled::InputTable;
 use evtms_core::units::{c_to_k, kmh_to_ms};
 use std::path::Path;
 
-/// The columns of a TMS input table, in the order `evtms` writes them.
-pub fn columns() -> Vec<String> {
+/// The columns of a TMS input table for a model with heat inputs `heat` (their names,
+/// `ELEMENT_heat_w`), in the order `evtms` writes them.
+pub fn columns(heat: &[String]) -> Vec<String> {
     let mut v = vec!["time_s".to_string()];
-    v.extend(WHEEL_NAMES.iter().map(|w| format!("motor_{w}_heat_w")));
-    v.extend(WHEEL_NAMES.iter().map(|w| format!("inverter_{w}_heat_w")));
+    v.extend(heat.iter().cloned());
     v.extend(["speed_kmh".to_string(), "ambient_c".to_string()]);
     v
 }
 
-/// Loads a TMS input table; `ambient_c` is the ambient where the file has no such column.
-pub fn load_tms_inputs(path: &Path, ambient_c: f64) -> Result<InputTable, InputError> {
-    let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
-    parse_tms_inputs(&origin, &text, ambient_c)
+/// The heat inputs of the paper's layouts: the motor and the inverter of every wheel station.
+pub fn paper_heat_inputs() -> Vec<String> {
+    let mut v: Vec<String> = WHEEL_NAMES.iter().map(|w| format!("motor_{w}_heat_w")).collect();
+    v.extend(WHEEL_NAMES.iter().map(|w| format!("inverter_{w}_heat_w")));
+    v
 }
 
-/// Parses a TMS input table.
-pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<InputTable, InputError> {
+/// Loads a TMS input table for a model with heat inputs `heat`; `ambient_c` is the ambient
+/// where the file has no such column.
+pub fn load_tms_inputs(path: &Path, ambient_c: f64, heat: &[String]) -> Result<InputTable, InputError> {
+    let origin = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
+    parse_tms_inputs(&origin, &text, ambient_c, heat)
+}
+
+/// Parses a TMS input table for a model with heat inputs `heat`.
+pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64, heat: &[String]) -> Result<InputTable, InputError> {
     let mut csv = CsvText::open(origin, text, "file is empty (expected a header time_s,motor_FL_heat_w,…)")?;
     let (headers, header_line) = (csv.headers.clone(), csv.header_line);
-    let mut known = columns();
+    let mut known = columns(heat);
     known.push("fan_cmd".into());
     if let Some(unknown) = headers.iter().find(|h| !known.iter().any(|k| k == h)) {
         return Err(InputError::at(
@@ -50,11 +58,12 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
     let need =
         |col: &str| find(col).ok_or_else(|| InputError::at(origin, header_line, format!("missing column `{col}`")));
     let it = need("time_s")?;
-    let mut im = [0; N_WHEELS];
-    let mut ii = [0; N_WHEELS];
-    for w in 0..N_WHEELS {
-        im[w] = need(&format!("motor_{}_heat_w", WHEEL_NAMES[w]))?;
-        ii[w] = need(&format!("inverter_{}_heat_w", WHEEL_NAMES[w]))?;
+    if heat.len() > evtms_core::tms::MAX_HEAT_INPUTS {
+        return Err(InputError::new(origin, "more heat inputs than a model keeps"));
+    }
+    let mut ih = Vec::with_capacity(heat.len());
+    for h in heat {
+        ih.push(need(h)?);
     }
     let iv = need("speed_kmh")?;
     let (ia, ifan) = (find("ambient_c"), find("fan_cmd"));
@@ -78,9 +87,8 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
             return Err(InputError::at(origin, line, format!("time {t} s is not after the previous time {prev} s")));
         }
         let mut u = TmsInputs::idle(c_to_k(ambient_c));
-        for w in 0..N_WHEELS {
-            u.motor_heat[w] = num(im[w], 0.0, 1e6)?;
-            u.inverter_heat[w] = num(ii[w], 0.0, 1e6)?;
+        for (k, &i) in ih.iter().enumerate() {
+            u.heat[k] = num(i, 0.0, 1e6)?;
         }
         // a drive model that stops can undershoot zero by a hair: ram air sees no speed
         u.vehicle_speed = kmh_to_ms(num(iv, -400.0, 400.0)?.max(0.0));
@@ -104,16 +112,16 @@ mod tests {
     use super::*;
 
     fn header() -> String {
-        columns().join(",")
+        columns(&paper_heat_inputs()).join(",")
     }
 
     #[test]
     fn a_table_reads_back_with_units_converted() {
         let text = format!("{}\n0,1,2,3,4,5,6,7,8,36,40\n1,1,2,3,4,5,6,7,8,72,41\n", header());
-        let t = parse_tms_inputs("x.csv", &text, 45.0).unwrap();
+        let t = parse_tms_inputs("x.csv", &text, 45.0, &paper_heat_inputs()).unwrap();
         assert_eq!(t.time, vec![0.0, 1.0]);
-        assert_eq!(t.rows[0].motor_heat[2], 3.0);
-        assert_eq!(t.rows[0].inverter_heat[3], 8.0);
+        assert_eq!(t.rows[0].heat[2], 3.0);
+        assert_eq!(t.rows[0].heat[7], 8.0);
         assert!((t.rows[1].vehicle_speed - 20.0).abs() < 1e-12);
         assert!((t.rows[1].ambient - 314.15).abs() < 1e-9);
     }
@@ -132,7 +140,7 @@ mod tests {
             (format!("{h}\n0,1,2,3,4,5,6,7,8,36,40\n"), "at least 2 data rows"),
             (format!("{h}\n0,1,2\n"), "row has 3 fields"),
         ] {
-            let e = parse_tms_inputs("x.csv", &text, 45.0).unwrap_err().to_string();
+            let e = parse_tms_inputs("x.csv", &text, 45.0, &paper_heat_inputs()).unwrap_err().to_string();
             assert!(e.contains(want), "{e:?} lacks {want:?}");
         }
     }

@@ -101,6 +101,16 @@ struct Inputs {
     speed_rpm: [f64; N_WHEELS],
     /// last valid friction-brake force \[N\]
     brake: f64,
+    /// heat inputs of each station's motor and inverter
+    slots: [(Option<usize>, Option<usize>); N_WHEELS],
+}
+
+/// Sets heat input `slot` (a station without that component has none).
+#[inline]
+fn set_heat(u: &mut evtms_core::tms::TmsInputs, slot: Option<usize>, v: f64) {
+    if let Some(s) = slot {
+        u.heat[s] = v;
+    }
 }
 
 impl Inputs {
@@ -118,8 +128,8 @@ impl Inputs {
                     continue;
                 }
                 _ if !v.is_finite() => continue,
-                Input::MotorHeat(w) => u.motor_heat[w] = v.max(0.0),
-                Input::InverterHeat(w) => u.inverter_heat[w] = v.max(0.0),
+                Input::MotorHeat(w) => set_heat(&mut u, self.slots[w].0, v.max(0.0)),
+                Input::InverterHeat(w) => set_heat(&mut u, self.slots[w].1, v.max(0.0)),
                 Input::Speed => vehicle_speed = Some(v / 3.6),
                 Input::Torque(w) => self.torque[w] = v,
                 Input::MotorSpeed(w) => self.speed_rpm[w] = v,
@@ -142,8 +152,8 @@ impl Inputs {
                     for w in 0..N_WHEELS {
                         let omega = self.speed_rpm[w] * std::f64::consts::PI / 30.0;
                         let p = e.power(self.torque[w], omega);
-                        u.motor_heat[w] = p.motor_heat;
-                        u.inverter_heat[w] = p.inverter_heat;
+                        set_heat(&mut u, self.slots[w].0, p.motor_heat);
+                        set_heat(&mut u, self.slots[w].1, p.inverter_heat);
                         v_sum += omega * self.wheel_radius;
                     }
                     u.vehicle_speed = vehicle_speed.unwrap_or(v_sum / N_WHEELS as f64);
@@ -210,6 +220,10 @@ pub fn run_rt(
         torque: [0.0; N_WHEELS],
         speed_rpm: [0.0; N_WHEELS],
         brake: 0.0,
+        slots: std::array::from_fn(|w| {
+            use evtms_core::component::HeatSource;
+            (model.tms.heat_slot(HeatSource::DriveMotor(w)), model.tms.heat_slot(HeatSource::DriveInverter(w)))
+        }),
     };
     let h = opts.step;
     let n_steps = (opts.duration / h).round().max(0.0) as u64;

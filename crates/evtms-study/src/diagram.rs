@@ -2,23 +2,9 @@
 //! its elements in flow order, the end nodes as coloured tags (the same colour wherever a
 //! node appears, so connections can be followed).
 
-use evtms_core::circuit::{ElementSpec, Layout};
-use evtms_core::powertrain::WHEEL_NAMES;
+use evtms_core::circuit::Layout;
 use evtms_core::units::m3s_to_lpm;
 use std::fmt::Write;
-
-fn element_label(layout: &Layout, spec: &ElementSpec) -> String {
-    match spec {
-        ElementSpec::Pipe { pipe } => format!("{:.2} m Ø{:.0}", pipe.length, pipe.diameter * 1e3),
-        ElementSpec::Motor { wheel } => format!("motor {}", WHEEL_NAMES[*wheel]),
-        ElementSpec::Inverter { wheel } => format!("inverter {}", WHEEL_NAMES[*wheel]),
-        ElementSpec::Radiator => "radiator".into(),
-        ElementSpec::Pump { model, serves } => {
-            let s: Vec<&str> = serves.iter().map(|&b| layout.branches[b].name.as_str()).collect();
-            format!("pump {model} → {}", s.join(", "))
-        }
-    }
-}
 
 /// The topology as text.
 pub fn layout_text(layout: &Layout) -> String {
@@ -33,7 +19,7 @@ pub fn layout_text(layout: &Layout) -> String {
         let min = layout.branch_min_flow(bi);
         let req = if min > 0.0 { format!("  [≥ {:.0} l/min]", m3s_to_lpm(min)) } else { String::new() };
         let chain: Vec<String> =
-            b.elements.iter().map(|e| format!("[{}: {}]", e.name, element_label(layout, &e.spec))).collect();
+            b.elements.iter().map(|e| format!("[{}: {}]", e.name, e.component.label())).collect();
         let _ = writeln!(
             s,
             "  {}{}:\n    {} → {} → {}",
@@ -104,14 +90,9 @@ pub fn layout_svg(layout: &Layout) -> String {
         );
         for (k, e) in b.elements.iter().enumerate() {
             let x = left + k as f64 * (box_w + gap);
-            let (fill, stroke) = match e.spec {
-                ElementSpec::Pipe { .. } => ("#eeeeee", "#999"),
-                ElementSpec::Motor { .. } => ("#ffd9b3", "#e07000"),
-                ElementSpec::Inverter { .. } => ("#e5d4f5", "#7b3fb0"),
-                ElementSpec::Radiator => ("#cfe6ff", "#1f77b4"),
-                ElementSpec::Pump { .. } => ("#d5f5d5", "#2ca02c"),
-            };
-            let rx = if matches!(e.spec, ElementSpec::Pump { .. }) { 18 } else { 4 };
+            let (fill, stroke) = e.component.colors();
+            let pump = matches!(e.component.flow(1.0).element, evtms_core::component::HydraulicElement::Pump { .. });
+            let rx = if pump { 18 } else { 4 };
             let _ = writeln!(
                 s,
                 r#"<rect x="{x:.0}" y="{:.0}" width="{box_w:.0}" height="30" rx="{rx}" fill="{fill}" stroke="{stroke}" stroke-width="1.5"/>"#,
@@ -124,7 +105,7 @@ pub fn layout_svg(layout: &Layout) -> String {
                 cy - 2.0,
                 esc(&e.name)
             );
-            let label = element_label(layout, &e.spec);
+            let label = e.component.label();
             let short: String = label.chars().take(20).collect();
             let _ = writeln!(
                 s,

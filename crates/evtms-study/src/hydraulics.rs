@@ -2,7 +2,7 @@
 //! start-up transient, and its steady operating point under flow control.
 
 use crate::drive::SolverSummary;
-use evtms_core::circuit::{ElementSpec, Layout};
+use evtms_core::circuit::Layout;
 use evtms_core::hydraulic::{FlowKind, Network};
 use evtms_core::system::{Observed, OdeSystem, Pattern, Scheduled, StateInfo};
 use evtms_core::units::{m3s_to_lpm, pa_to_kpa};
@@ -188,13 +188,7 @@ pub fn balance(net: &Network, x: &[f64]) -> f64 {
 }
 
 fn kind_name(layout: &Layout, name: &str) -> &'static str {
-    match layout.elements().find(|e| e.name == name).map(|e| &e.spec) {
-        Some(ElementSpec::Motor { .. }) => "motor",
-        Some(ElementSpec::Inverter { .. }) => "inverter",
-        Some(ElementSpec::Radiator) => "radiator",
-        Some(ElementSpec::Pump { .. }) => "pump",
-        _ => "pipe",
-    }
+    layout.elements().find(|e| e.name == name).map(|e| e.component.type_name()).unwrap_or("pipe")
 }
 
 /// Summarises the operating point `x` of `sys` (built from `layout`).

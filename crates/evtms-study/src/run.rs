@@ -146,6 +146,23 @@ pub struct HtcMax {
     pub inverter_body_fluid: f64,
 }
 
+/// Figures of one report group of components over a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GroupSummary {
+    /// components in the group
+    pub components: usize,
+    /// heat the group's components released \[kJ\]
+    pub heat_kj: f64,
+    /// warmest body \[°C\]
+    pub body_max_c: f64,
+    /// warmest coolant inlet \[°C\]
+    pub inlet_max_c: f64,
+    /// smallest coolant flow of a heated group (NaN: none reported) \[l/min\]
+    pub flow_min_lpm: f64,
+    /// the minimum flow its components require (0: none) \[l/min\]
+    pub required_flow_lpm: f64,
+}
+
 /// Summary of a coupled run (`evtms run --json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RunSummary {
@@ -189,6 +206,8 @@ pub struct RunSummary {
     pub stored_heat_kj: f64,
     /// (drive heat + pump energy − rejected − lost − stored) / (drive heat + pump energy) \[%\]
     pub energy_balance_error_pct: f64,
+    /// per report group (`motor`, `inverter`, `radiator`, `battery`, …): count, heat, extremes
+    pub groups: std::collections::BTreeMap<String, GroupSummary>,
     /// largest heat-transfer conductances
     pub htc_max_w_per_k: HtcMax,
     /// simulated time \[s\]
@@ -214,20 +233,21 @@ pub struct RunResult {
     pub report: RunReport,
 }
 
-/// The layout with the run's minimum flows and derating limits applied.
+/// The layout with the run's minimum flows and derating limits applied (to the elements of
+/// the report groups `motor` and `inverter`).
 pub fn layout_with(layout: &Layout, c: &RunConditions) -> Layout {
     let mut l = layout.clone();
     if let Some(t) = c.motor_max_inlet_c {
-        l.library.motor_thermal.three_mass.max_inlet_temp = c_to_k(t);
+        l.set_group_max_inlet("motor", c_to_k(t));
     }
     if let Some(t) = c.inverter_max_inlet_c {
-        l.library.inverter_thermal.three_mass.max_inlet_temp = c_to_k(t);
+        l.set_group_max_inlet("inverter", c_to_k(t));
     }
     if let Some(q) = c.motor_min_flow_lpm {
-        l.library.motor.min_flow = lpm_to_m3s(q);
+        l.set_group_min_flow("motor", lpm_to_m3s(q));
     }
     if let Some(q) = c.inverter_min_flow_lpm {
-        l.library.inverter.min_flow = lpm_to_m3s(q);
+        l.set_group_min_flow("inverter", lpm_to_m3s(q));
     }
     l
 }
@@ -343,21 +363,35 @@ pub fn summarize(
     let generated = get(integral::DRIVE_HEAT) + get(integral::PUMP);
     let stored = tms.stored_heat(&x[o..], &x0[o..]);
     let balance = generated - get(integral::RADIATOR) - get(integral::AMBIENT) - stored;
-    let comp_max = |kind: &str, what: &str| {
-        tms.comps
-            .iter()
-            .filter(|cp| match cp.kind {
-                evtms_core::tms::CompKind::Motor(_) => kind == "motor",
-                evtms_core::tms::CompKind::Inverter(_) => kind == "inverter",
-                evtms_core::tms::CompKind::Radiator => kind == "radiator",
-            })
-            .map(|cp| ext.max_of(&format!("{}_{what}", tms.net.elements[cp.element].name)))
+    let comp_max = |group: &str, what: &str| {
+        (0..tms.comps.len())
+            .filter(|&c| tms.parts[c].group().1 == group)
+            .map(|c| ext.max_of(&format!("{}_{what}", tms.comp_name(c))))
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let lib = &layout_with(layout, c).library;
+    let applied = layout_with(layout, c);
     let flow_min = FlowMin { motor: ext.min_of("motor_flow_min_lpm"), inverter: ext.min_of("inverter_flow_min_lpm") };
-    let feasible = flow_min.motor >= 0.99 * evtms_core::units::m3s_to_lpm(lib.motor.min_flow)
-        && flow_min.inverter >= 0.99 * evtms_core::units::m3s_to_lpm(lib.inverter.min_flow);
+    let mut groups = std::collections::BTreeMap::new();
+    let mut feasible = true;
+    for (g, name) in tms.groups.iter().enumerate() {
+        let heated = tms.heated_groups.contains(&g);
+        let min_required = evtms_core::units::m3s_to_lpm(applied.group_min_flow(name));
+        let flow_min_lpm = if heated { ext.min_of(&format!("{name}_flow_min_lpm")) } else { f64::NAN };
+        if heated && min_required > 0.0 && !(flow_min_lpm >= 0.99 * min_required) {
+            feasible = false;
+        }
+        groups.insert(
+            name.clone(),
+            GroupSummary {
+                components: tms.comps.iter().filter(|cp| cp.group == g).count(),
+                heat_kj: x[o + tms.group_integral(g)] * 1e-3,
+                body_max_c: comp_max(name, "body_c"),
+                inlet_max_c: comp_max(name, "inlet_c"),
+                flow_min_lpm,
+                required_flow_lpm: min_required,
+            },
+        );
+    }
     let s = report.stats;
     RunSummary {
         layout: layout.name.clone(),
@@ -380,6 +414,7 @@ pub fn summarize(
         ambient_loss_kj: get(integral::AMBIENT) * 1e-3,
         stored_heat_kj: stored * 1e-3,
         energy_balance_error_pct: 100.0 * balance / generated.max(1e-9),
+        groups,
         htc_max_w_per_k: HtcMax {
             radiator_fluid_body: comp_max("radiator", "ua_fluid_body_w_per_k"),
             radiator_body_air: comp_max("radiator", "ua_body_air_w_per_k"),
@@ -397,6 +432,12 @@ pub fn summarize(
             factorizations: s.factorizations,
         },
     }
+}
+
+/// Names of the heat inputs of `layout`'s model (`ELEMENT_heat_w`), in input order: the heat
+/// columns of a TMS input table.
+pub fn heat_input_names(layout: &Layout) -> Vec<String> {
+    TmsModel::from_layout(layout, c_to_k(45.0)).heat_input_names()
 }
 
 /// Number of states and output columns of a model (for reports).

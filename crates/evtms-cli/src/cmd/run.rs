@@ -64,9 +64,10 @@ pub fn run(a: Args) -> Result<()> {
     }
     cond.sample_hz = a.sample_hz;
     let layout = load_layout(&a.layout, a.conditions.components.as_deref())?.layout;
+    let heat = evtms_study::run::heat_input_names(&layout);
     let source = match (&a.cycle, &a.inputs) {
         (Some(c), _) => Input::Cycle(load_cycle(c)?, Box::new(load_vehicle(a.conditions.vehicle.as_deref())?)),
-        (None, Some(p)) => Input::Table(load_tms_inputs(p, cond.ambient_c)?, p.display().to_string()),
+        (None, Some(p)) => Input::Table(load_tms_inputs(p, cond.ambient_c, &heat)?, p.display().to_string()),
         (None, None) => return Err(UsageError("give --cycle NAME|FILE or --inputs FILE".into()).into()),
     };
     let dir = a.out.as_deref().map(out_dir).transpose()?;
@@ -93,7 +94,7 @@ pub fn run(a: Args) -> Result<()> {
                 Some(c) => c,
                 None => &mut null,
             };
-            let mut select = Select::new(tms_input_columns(), inputs_sink);
+            let mut select = Select::new(tms_input_columns(&heat), inputs_sink);
             let r = if a.plot {
                 let mut tee = Tee(&mut csv, &mut mem);
                 let mut tee2 = Tee(&mut tee, &mut select);

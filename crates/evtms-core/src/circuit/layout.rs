@@ -1,48 +1,27 @@
-//! A TMS layout as data: nodes, branches (ordered element chains) and their elements,
-//! referring to the shared [`ComponentLibrary`]. Built from text by `evtms-io`; turned into a
-//! [`Network`] (and later the thermal network) by [`Layout::network`].
+//! A TMS layout as data: nodes, branches (ordered element chains) and their elements, each
+//! built from a component type and the shared [`Library`]. Read from text by `evtms-io`;
+//! turned into a [`Network`] (and the thermal network) by [`Layout::network`]. Any number of
+//! components of any type: validation checks physics and topology, never counts of kinds.
 
-use super::component::ComponentLibrary;
-use crate::hydraulic::{Branch, FlowElement, FlowKind, Network, Node, Pipe, Pump};
-use crate::powertrain::N_WHEELS;
+use super::library::Library;
+use crate::component::{Component, HydraulicElement, ParamSet};
+use crate::hydraulic::{Branch, FlowElement, FlowKind, Network, Node, Pump};
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
 
-/// An element of a branch.
-#[derive(Debug, Clone, PartialEq)]
-pub enum ElementSpec {
-    /// a hose
-    Pipe {
-        /// geometry
-        pipe: Pipe,
-    },
-    /// the in-wheel motor of a wheel station (index into FL, FR, RL, RR)
-    Motor {
-        /// wheel station
-        wheel: usize,
-    },
-    /// the inverter of a wheel station
-    Inverter {
-        /// wheel station
-        wheel: usize,
-    },
-    /// the radiator
-    Radiator,
-    /// an electric pump of a library type, guaranteeing the minimum flows of `serves`
-    Pump {
-        /// pump type in the library
-        model: String,
-        /// branches (by index) whose minimum flow it guarantees
-        serves: Vec<usize>,
-    },
-}
-
-/// A named element.
-#[derive(Debug, Clone, PartialEq)]
+/// A named element of a branch.
+#[derive(Debug, Clone)]
 pub struct NamedElement {
     /// unique name
     pub name: String,
-    /// what it is
-    pub spec: ElementSpec,
+    /// its component type (`motor`)
+    pub kind: String,
+    /// the library entry of types with named entries (`ecp65`)
+    pub entry: Option<String>,
+    /// its own parameters, checked
+    pub params: ParamSet,
+    /// the element built from them
+    pub component: Box<dyn Component>,
 }
 
 /// A node.
@@ -58,7 +37,7 @@ pub struct NodeSpec {
 }
 
 /// A branch between two nodes.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct BranchSpec {
     /// unique name
     pub name: String,
@@ -71,7 +50,7 @@ pub struct BranchSpec {
 }
 
 /// A whole layout.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Layout {
     /// short name (`B3`)
     pub name: String,
@@ -81,8 +60,8 @@ pub struct Layout {
     pub nodes: Vec<NodeSpec>,
     /// branches
     pub branches: Vec<BranchSpec>,
-    /// component data
-    pub library: ComponentLibrary,
+    /// the component data the elements were built from
+    pub library: Arc<Library>,
 }
 
 /// A topology problem.
@@ -126,29 +105,6 @@ pub enum TopologyError {
         /// node name
         node: String,
     },
-    /// Wheel stations need exactly one motor and one inverter each.
-    #[error("wheel station {wheel} has {count} {what}(s); every station needs exactly one")]
-    WheelStation {
-        /// wheel name
-        wheel: &'static str,
-        /// `motor` or `inverter`
-        what: &'static str,
-        /// how many were found
-        count: usize,
-    },
-    /// No radiator, or more than one.
-    #[error("the layout has {0} radiator(s); it needs exactly one")]
-    Radiators(usize),
-    /// A pump type the library does not have.
-    #[error("pump `{pump}` uses unknown model `{model}` (library has: {known})")]
-    UnknownPumpModel {
-        /// element name
-        pump: String,
-        /// model asked for
-        model: String,
-        /// models available
-        known: String,
-    },
     /// A pump guaranteeing nothing.
     #[error("pump `{0}` serves no branch with a minimum flow")]
     PumpServesNothing(String),
@@ -158,11 +114,27 @@ pub enum TopologyError {
     /// More pumps than the right-hand side keeps states for.
     #[error("the layout has {0} pumps; at most 16 are supported")]
     TooManyPumps(usize),
+    /// A heated component in a circuit that rejects no heat: its temperature would rise without
+    /// bound.
+    #[error(
+        "element `{0}` is heated, but its circuit has no heat exchanger (radiator) and loses no heat to ambient: add a radiator"
+    )]
+    Uncooled(String),
+    /// A layout without any element.
+    #[error("the layout has no elements")]
+    Empty,
+    /// More heated components than the model keeps inputs for.
+    #[error("the layout has {0} heated components; at most {max} are supported", max = crate::tms::MAX_HEAT_INPUTS)]
+    TooManyHeated(usize),
 }
 
 impl Layout {
-    /// Checks the topology: connections, loops, pumps, elastic nodes, wheel stations.
+    /// Checks the topology: connections, loops, pumps, elastic nodes, and that every heated
+    /// component can reject its heat.
     pub fn check(&self) -> Result<(), TopologyError> {
+        if self.elements().next().is_none() {
+            return Err(TopologyError::Empty);
+        }
         let nn = self.nodes.len();
         let mut degree = vec![0usize; nn];
         for b in &self.branches {
@@ -177,47 +149,29 @@ impl Layout {
                 return Err(TopologyError::Dangling { node: self.nodes[n].name.clone(), count: *d });
             }
         }
-        // wheel stations and radiator
-        for (what, pick) in [("motor", 0u8), ("inverter", 1u8)] {
-            for (w, name) in crate::powertrain::WHEEL_NAMES.iter().enumerate() {
-                let count = self
-                    .elements()
-                    .filter(|e| match e.spec {
-                        ElementSpec::Motor { wheel } => pick == 0 && wheel == w,
-                        ElementSpec::Inverter { wheel } => pick == 1 && wheel == w,
-                        _ => false,
-                    })
-                    .count();
-                if count != 1 {
-                    return Err(TopologyError::WheelStation { wheel: name, what, count });
-                }
-            }
+        let heated = self
+            .elements()
+            .filter(|e| {
+                e.component.thermal().is_some_and(|t| !matches!(t.heat_source(), crate::component::HeatSource::None))
+            })
+            .count();
+        if heated > crate::tms::MAX_HEAT_INPUTS {
+            return Err(TopologyError::TooManyHeated(heated));
         }
-        let pumps = self.elements().filter(|e| matches!(e.spec, ElementSpec::Pump { .. })).count();
+        let is_pump = |e: &NamedElement| matches!(e.component.flow(1.0).element, HydraulicElement::Pump { .. });
+        let pumps = self.elements().filter(|e| is_pump(e)).count();
         if pumps > crate::hydraulic::MAX_PUMPS {
             return Err(TopologyError::TooManyPumps(pumps));
         }
-        let rads = self.elements().filter(|e| matches!(e.spec, ElementSpec::Radiator)).count();
-        if rads != 1 {
-            return Err(TopologyError::Radiators(rads));
-        }
         for b in &self.branches {
-            let pumps = b.elements.iter().filter(|e| matches!(e.spec, ElementSpec::Pump { .. })).count();
-            if pumps > 1 {
+            if b.elements.iter().filter(|e| is_pump(e)).count() > 1 {
                 return Err(TopologyError::TwoPumps(b.name.clone()));
             }
             for e in &b.elements {
-                if let ElementSpec::Pump { model, serves } = &e.spec {
-                    if !self.library.pumps.contains_key(model) {
-                        return Err(TopologyError::UnknownPumpModel {
-                            pump: e.name.clone(),
-                            model: model.clone(),
-                            known: self.library.pumps.keys().cloned().collect::<Vec<_>>().join(", "),
-                        });
-                    }
-                    if !serves.iter().any(|&s| self.branch_min_flow(s) > 0.0) {
-                        return Err(TopologyError::PumpServesNothing(e.name.clone()));
-                    }
+                if let HydraulicElement::Pump { serves, .. } = e.component.flow(1.0).element
+                    && !serves.iter().any(|&s| self.branch_min_flow(s) > 0.0)
+                {
+                    return Err(TopologyError::PumpServesNothing(e.name.clone()));
                 }
             }
         }
@@ -227,9 +181,7 @@ impl Layout {
             if block.len() == 1 {
                 return Err(TopologyError::Bridge { branch: self.branches[block[0]].name.clone() });
             }
-            let has_pump = block
-                .iter()
-                .any(|&b| self.branches[b].elements.iter().any(|e| matches!(e.spec, ElementSpec::Pump { .. })));
+            let has_pump = block.iter().any(|&b| self.branches[b].elements.iter().any(is_pump));
             if !has_pump {
                 return Err(TopologyError::LoopWithoutPump { loop_: names() });
             }
@@ -248,6 +200,47 @@ impl Layout {
         if let Some(n) = (0..net.nodes.len()).find(|&n| !elastic(n)) {
             return Err(TopologyError::RigidNode(net.nodes[n].name.clone()));
         }
+        self.check_cooled()
+    }
+
+    /// Every heated component shares a circuit (nodes joined by branches) with an element
+    /// that rejects heat (a radiator) or loses heat to ambient.
+    fn check_cooled(&self) -> Result<(), TopologyError> {
+        let nn = self.nodes.len();
+        // union-find over nodes
+        let mut parent: Vec<usize> = (0..nn).collect();
+        fn root(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        for b in &self.branches {
+            let (x, y) = (root(&mut parent, b.from), root(&mut parent, b.to));
+            parent[x] = y;
+        }
+        let mut cooled = vec![false; nn];
+        for b in &self.branches {
+            for e in &b.elements {
+                let rejects = e.component.thermal().is_some_and(|t| t.rejects_heat())
+                    || e.component.cells().iter().any(|c| c.ua_ambient > 0.0);
+                if rejects {
+                    let r = root(&mut parent, b.from);
+                    cooled[r] = true;
+                }
+            }
+        }
+        for b in &self.branches {
+            for e in &b.elements {
+                if let Some(t) = e.component.thermal()
+                    && !matches!(t.heat_source(), crate::component::HeatSource::None)
+                    && !cooled[root(&mut parent, b.from)]
+                {
+                    return Err(TopologyError::Uncooled(e.name.clone()));
+                }
+            }
+        }
         Ok(())
     }
 
@@ -256,16 +249,66 @@ impl Layout {
         self.branches.iter().flat_map(|b| b.elements.iter())
     }
 
+    /// Every element, in branch order, to change (run conditions).
+    pub fn elements_mut(&mut self) -> impl Iterator<Item = &mut NamedElement> {
+        self.branches.iter_mut().flat_map(|b| b.elements.iter_mut())
+    }
+
     /// Minimum flow of branch `b`: the largest of its components' minima \[m³/s\].
     pub fn branch_min_flow(&self, b: usize) -> f64 {
-        self.branches[b]
-            .elements
-            .iter()
-            .map(|e| match e.spec {
-                ElementSpec::Motor { .. } => self.library.motor.min_flow,
-                ElementSpec::Inverter { .. } => self.library.inverter.min_flow,
-                _ => 0.0,
-            })
+        self.branches[b].elements.iter().map(|e| e.component.min_flow()).fold(0.0, f64::max)
+    }
+
+    /// The report groups of the layout's thermal components (`motor`, `inverter`, …), in
+    /// report order.
+    pub fn groups(&self) -> Vec<String> {
+        let mut g: Vec<(u8, String)> = Vec::new();
+        for e in self.elements() {
+            if let Some(t) = e.component.thermal() {
+                let (rank, name) = t.group();
+                if !g.iter().any(|(_, n)| n == name) {
+                    g.push((rank, name.to_string()));
+                }
+            }
+        }
+        g.sort_by(|a, b| a.0.cmp(&b.0).then_with(|| a.1.cmp(&b.1)));
+        g.into_iter().map(|(_, n)| n).collect()
+    }
+
+    /// Sets the minimum flow of every element of report group `group` \[m³/s\] (a run
+    /// condition); returns how many elements it changed.
+    pub fn set_group_min_flow(&mut self, group: &str, q: f64) -> usize {
+        let mut n = 0;
+        for e in self.elements_mut() {
+            if e.component.thermal().is_some_and(|t| t.group().1 == group) {
+                e.component.set_min_flow(q);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Sets the derating limit of the coolant inlet of every element of report group
+    /// `group` \[K\] (a run condition); returns how many elements it changed.
+    pub fn set_group_max_inlet(&mut self, group: &str, t: f64) -> usize {
+        let mut n = 0;
+        for e in self.elements_mut() {
+            if let Some(part) = e.component.thermal_mut()
+                && part.group().1 == group
+            {
+                part.set_max_inlet_temp(t);
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// The minimum flow of the elements of `group` (the largest, if they differ; 0: none)
+    /// \[m³/s\].
+    pub fn group_min_flow(&self, group: &str) -> f64 {
+        self.elements()
+            .filter(|e| e.component.thermal().is_some_and(|t| t.group().1 == group))
+            .map(|e| e.component.min_flow())
             .fold(0.0, f64::max)
     }
 
@@ -332,7 +375,6 @@ impl Layout {
 
     /// The hydraulic network of this layout.
     pub fn network(&self) -> Network {
-        let lib = &self.library;
         let mut elements = Vec::new();
         let mut element_branch = Vec::new();
         let mut branches = Vec::new();
@@ -341,47 +383,32 @@ impl Layout {
         for (bi, b) in self.branches.iter().enumerate() {
             let mut idx = Vec::new();
             for e in &b.elements {
-                let component = |c: &super::component::ComponentHydraulics| FlowElement {
-                    name: e.name.clone(),
-                    kind: FlowKind::Resistance(c.resistance),
-                    volume: c.volume,
-                    inertance: c.inertance,
-                    compliance: c.volume / kf,
-                };
-                let fe = match &e.spec {
-                    ElementSpec::Pipe { pipe } => FlowElement {
-                        name: e.name.clone(),
-                        kind: FlowKind::Pipe(crate::hydraulic::PipeLoss::new(pipe)),
-                        volume: pipe.volume(),
-                        inertance: pipe.inertance(),
-                        compliance: pipe.volume() * (pipe.wall_compliance + 1.0 / kf),
-                    },
-                    ElementSpec::Motor { .. } => component(&lib.motor),
-                    ElementSpec::Inverter { .. } => component(&lib.inverter),
-                    ElementSpec::Radiator => component(&lib.radiator),
-                    ElementSpec::Pump { model, serves } => {
-                        let t = &lib.pumps[model];
+                let f = e.component.flow(kf);
+                let kind = match f.element {
+                    HydraulicElement::Pipe(p) => FlowKind::Pipe(p),
+                    HydraulicElement::Resistance(r) => FlowKind::Resistance(r),
+                    HydraulicElement::Pump { model, controller, serves } => {
                         pumps.push(Pump {
                             name: e.name.clone(),
                             element: elements.len(),
                             branch: bi,
-                            model: t.model.clone(),
-                            serves: serves.clone(),
-                            controller: t.controller,
+                            model,
+                            serves,
+                            controller,
                             cmd_override: None,
                         });
-                        FlowElement {
-                            name: e.name.clone(),
-                            kind: FlowKind::Pump(pumps.len() - 1),
-                            volume: t.volume,
-                            inertance: t.inertance,
-                            compliance: t.volume / kf,
-                        }
+                        FlowKind::Pump(pumps.len() - 1)
                     }
                 };
                 idx.push(elements.len());
                 element_branch.push(bi);
-                elements.push(fe);
+                elements.push(FlowElement {
+                    name: e.name.clone(),
+                    kind,
+                    volume: f.volume,
+                    inertance: f.inertance,
+                    compliance: f.compliance,
+                });
             }
             branches.push(Branch {
                 name: b.name.clone(),
@@ -403,22 +430,6 @@ impl Layout {
             }
         }
         net
-    }
-
-    /// Branch names and the wheel stations each feeds (for reports): wheel → (motor branch,
-    /// inverter branch).
-    pub fn station_branches(&self) -> [(usize, usize); N_WHEELS] {
-        let mut out = [(usize::MAX, usize::MAX); N_WHEELS];
-        for (bi, b) in self.branches.iter().enumerate() {
-            for e in &b.elements {
-                match e.spec {
-                    ElementSpec::Motor { wheel } => out[wheel].0 = bi,
-                    ElementSpec::Inverter { wheel } => out[wheel].1 = bi,
-                    _ => {}
-                }
-            }
-        }
-        out
     }
 
     /// Names of all elements, to check uniqueness: returns the first duplicate.

@@ -1,10 +1,8 @@
-//! Circuits: layouts of components, nodes and branches assembled into networks.
+//! Circuits: the component library and layouts of its elements, nodes and branches,
+//! assembled into networks.
 
-pub mod component;
 pub mod layout;
+pub mod library;
 
-pub use component::{
-    ComponentHydraulics, ComponentLibrary, HoseDefaults, InverterThermal, MotorThermal, PumpType, RadiatorThermal,
-    ThreeMassData,
-};
-pub use layout::{BranchSpec, ElementSpec, Layout, NamedElement, NodeSpec, TopologyError};
+pub use layout::{BranchSpec, Layout, NamedElement, NodeSpec, TopologyError};
+pub use library::{ElementError, Library};

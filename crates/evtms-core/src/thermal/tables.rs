@@ -16,7 +16,6 @@ use super::models::{CoilJacket, ColdPlate, RadiatorCore, RadiatorGeometry, Surfa
 use crate::fluid::{Air, Coolant, T_MAX_C, T_MIN_C};
 use crate::interp::{Grid2, Table1};
 use crate::units::c_to_k;
-use std::sync::{Arc, Mutex};
 
 /// Temperature points of the tables (−40…130 °C, 5 K apart).
 pub const N_TEMP: usize = 35;
@@ -135,51 +134,48 @@ pub struct HtcTables {
     pub inverter_surface: SurfaceTable,
 }
 
-/// What a set of tables is sampled from (the key of [`HtcTables::shared`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct TableKey {
-    jacket: CoilJacket,
-    plate: ColdPlate,
-    core: RadiatorCore,
-    motor: SurfaceConvection,
-    inverter: SurfaceConvection,
-    ambient: f64,
+impl CoolantUa {
+    /// The motor jacket's UA(Re, T), with nodes where the coil correlations change regime.
+    pub fn jacket(jacket: &CoilJacket) -> Self {
+        let c = Coolant;
+        let jd = jacket.hydraulic_diameter();
+        let coil_re_crit = 2300.0 * (1.0 + 8.6 * (jd / jacket.coil_diameter).powf(0.45));
+        CoolantUa::new(jd, jacket.width * jacket.height, Q_MAX_COMPONENT, &[coil_re_crit, 2.2e4], |q, t| {
+            jacket.ua(&c, q, t)
+        })
+    }
+    /// A cold plate's UA(Re, T).
+    pub fn plate(plate: &ColdPlate) -> Self {
+        let c = Coolant;
+        CoolantUa::new(
+            plate.hydraulic_diameter(),
+            plate.channels * plate.width * plate.height,
+            Q_MAX_COMPONENT,
+            &[2300.0, 1e4],
+            |q, t| plate.ua(&c, q, t),
+        )
+    }
+    /// The radiator tubes' UA(Re, T).
+    pub fn radiator(core: &RadiatorCore, geom: &RadiatorGeometry) -> Self {
+        let c = Coolant;
+        CoolantUa::new(geom.d_in, geom.a_flow_in, Q_MAX_RADIATOR, &[2300.0, 1e4], |q, t| core.ua_coolant(geom, &c, q, t))
+    }
 }
 
-/// Sets of tables kept for reuse (a few: layouts share their component data).
-const CACHE_LEN: usize = 8;
+/// The radiator air side's UA(v_face, T_air), face velocities packed near zero, where
+/// h ∝ V^0.51 is steep.
+pub fn radiator_air_table(core: &RadiatorCore, geom: &RadiatorGeometry) -> Grid2 {
+    let faces = geometric(0.02, 30.0, 64);
+    let ts = temps();
+    let z = faces
+        .iter()
+        .flat_map(|&v| ts.iter().map(move |&t| (v, t)))
+        .map(|(v, t)| core.air_side(geom, &Air, v, t).0)
+        .collect();
+    Grid2::new(faces, ts, z).expect("radiator air table")
+}
 
 impl HtcTables {
-    /// The tables for these components at `ambient`, sampled once per process and shared:
-    /// a comparison of layouts, or several FMU instances, builds them once. Called when a
-    /// model is built, never in a right-hand side.
-    pub fn shared(
-        jacket: &CoilJacket,
-        plate: &ColdPlate,
-        core: &RadiatorCore,
-        motor: &SurfaceConvection,
-        inverter: &SurfaceConvection,
-        ambient: f64,
-    ) -> Arc<Self> {
-        static CACHE: Mutex<Vec<(TableKey, Arc<HtcTables>)>> = Mutex::new(Vec::new());
-        let key = TableKey { jacket: *jacket, plate: *plate, core: *core, motor: *motor, inverter: *inverter, ambient };
-        // a poisoned lock only means another thread panicked while sampling: the list is intact
-        let hit = {
-            let cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-            cache.iter().find(|(k, _)| *k == key).map(|(_, t)| Arc::clone(t))
-        };
-        if let Some(t) = hit {
-            return t;
-        }
-        let t = Arc::new(Self::new(jacket, plate, core, &core.geometry(), motor, inverter, ambient));
-        let mut cache = CACHE.lock().unwrap_or_else(|e| e.into_inner());
-        if cache.len() >= CACHE_LEN {
-            cache.remove(0);
-        }
-        cache.push((key, Arc::clone(&t)));
-        t
-    }
-
     /// Samples the correlations of the components at ambient `ambient` \[K\].
     pub fn new(
         jacket: &CoilJacket,
@@ -190,36 +186,11 @@ impl HtcTables {
         inverter: &SurfaceConvection,
         ambient: f64,
     ) -> Self {
-        let c = Coolant;
-        // face velocities packed near zero, where h ∝ V^0.51 is steep
-        let faces = geometric(0.02, 30.0, 64);
-        let ts = temps();
-        let z = faces
-            .iter()
-            .flat_map(|&v| ts.iter().map(move |&t| (v, t)))
-            .map(|(v, t)| core.air_side(geom, &Air, v, t).0)
-            .collect();
-        let jd = jacket.hydraulic_diameter();
-        let coil_re_crit = 2300.0 * (1.0 + 8.6 * (jd / jacket.coil_diameter).powf(0.45));
         Self {
-            jacket: CoolantUa::new(
-                jd,
-                jacket.width * jacket.height,
-                Q_MAX_COMPONENT,
-                &[coil_re_crit, 2.2e4],
-                |q, t| jacket.ua(&c, q, t),
-            ),
-            plate: CoolantUa::new(
-                plate.hydraulic_diameter(),
-                plate.channels * plate.width * plate.height,
-                Q_MAX_COMPONENT,
-                &[2300.0, 1e4],
-                |q, t| plate.ua(&c, q, t),
-            ),
-            radiator_coolant: CoolantUa::new(geom.d_in, geom.a_flow_in, Q_MAX_RADIATOR, &[2300.0, 1e4], |q, t| {
-                core.ua_coolant(geom, &c, q, t)
-            }),
-            radiator_air: Grid2::new(faces, ts, z).expect("radiator air table"),
+            jacket: CoolantUa::jacket(jacket),
+            plate: CoolantUa::plate(plate),
+            radiator_coolant: CoolantUa::radiator(core, geom),
+            radiator_air: radiator_air_table(core, geom),
             motor_surface: SurfaceTable::new(motor, ambient),
             inverter_surface: SurfaceTable::new(inverter, ambient),
         }

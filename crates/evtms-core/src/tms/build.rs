@@ -1,12 +1,13 @@
-//! Builds a [`TmsModel`] from a layout: one coolant cell per component and pump, hoses split
-//! into cells no longer than the library's segment length, a thermal mass per node.
+//! Builds a [`TmsModel`] from a layout: the cells each element declares (one per component and
+//! pump, hoses split by length), a thermal mass per node, the own states of every component
+//! with a thermal part placed one after the other, a heat input per heated component.
 
-use super::{Cell, Comp, CompKind, TmsInputs, TmsModel};
-use crate::circuit::{ElementSpec, Layout};
+use super::{Cell, Comp, HeatInput, MAX_HEAT_INPUTS, TmsInputs, TmsModel};
+use crate::circuit::{Layout, TopologyError};
+use crate::component::HeatSource;
 use crate::fluid::Coolant;
 use crate::hydraulic::FlowKind;
 use crate::units::c_to_k;
-use std::f64::consts::PI;
 
 /// Temperature at which coolant masses and mass flows are evaluated (the thermal model treats
 /// the coolant as incompressible) \[°C\].
@@ -14,81 +15,107 @@ pub const RHO_REF_C: f64 = 45.0;
 /// Smallest thermal volume of a node \[m³\] (a node of zero volume would have no capacity).
 pub const NODE_VOLUME_MIN: f64 = 1e-5;
 
+/// Why a layout does not make a model.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BuildError {
+    /// its topology
+    #[error(transparent)]
+    Topology(#[from] TopologyError),
+    /// more heated components than inputs the model keeps
+    #[error("the layout has {0} heated components; at most {MAX_HEAT_INPUTS} are supported")]
+    TooManyHeatInputs(usize),
+}
+
 impl TmsModel {
-    /// The TMS of `layout`, at ambient `ambient` \[K\].
+    /// The TMS of `layout`, at ambient `ambient` \[K\]. The layout must have passed
+    /// [`Layout::check`] (the loaders do that).
     pub fn from_layout(layout: &Layout, ambient: f64) -> Self {
+        Self::try_from_layout(layout, ambient).unwrap_or_else(|e| panic!("layout `{}`: {e}", layout.name))
+    }
+
+    /// The TMS of `layout`, at ambient `ambient` \[K\], or why not.
+    pub fn try_from_layout(layout: &Layout, ambient: f64) -> Result<Self, BuildError> {
         let net = layout.network();
-        let lib = &layout.library;
+        let groups = layout.groups();
         let rho = Coolant.density(c_to_k(RHO_REF_C));
         let mut cells = Vec::new();
         let mut element_cells = Vec::new();
         let mut branch_cells = Vec::new();
         let mut comps = Vec::new();
+        let mut parts = Vec::new();
+        let mut n_states = 0;
         let mut e = 0;
         for (b, br) in layout.branches.iter().enumerate() {
             let start = cells.len();
             for el in &br.elements {
                 let first = cells.len();
                 let volume = net.elements[e].volume;
-                match &el.spec {
-                    ElementSpec::Pipe { pipe } => {
-                        let n = (pipe.length / lib.hose.segment_length).ceil().max(1.0) as usize;
-                        let outer = PI * (pipe.diameter + 2.0 * lib.hose.wall_thickness) * pipe.length;
-                        for _ in 0..n {
-                            cells.push(Cell {
-                                mass: rho * volume / n as f64,
-                                ua_ambient: lib.hose.ambient_htc * outer / n as f64,
-                                pump: None,
-                            });
-                        }
-                    }
-                    ElementSpec::Pump { .. } => {
-                        let p = match net.elements[e].kind {
-                            FlowKind::Pump(p) => p,
-                            _ => unreachable!("pump element"),
-                        };
-                        cells.push(Cell { mass: rho * volume, ua_ambient: 0.0, pump: Some(p) });
-                    }
-                    spec => {
-                        let kind = match spec {
-                            ElementSpec::Motor { wheel } => CompKind::Motor(*wheel),
-                            ElementSpec::Inverter { wheel } => CompKind::Inverter(*wheel),
-                            _ => CompKind::Radiator,
-                        };
-                        comps.push(Comp { kind, element: e, branch: b, cell: cells.len() });
-                        cells.push(Cell { mass: rho * volume, ua_ambient: 0.0, pump: None });
-                    }
+                let pump = match net.elements[e].kind {
+                    FlowKind::Pump(p) => Some(p),
+                    _ => None,
+                };
+                if let Some(part) = el.component.thermal() {
+                    let mut part = part.clone_box();
+                    part.prepare(ambient);
+                    let group = groups.iter().position(|g| g == part.group().1).expect("groups of the layout");
+                    comps.push(Comp {
+                        element: e,
+                        branch: b,
+                        cell: cells.len(),
+                        state: n_states,
+                        n_states: part.states().len(),
+                        heat: None,
+                        group,
+                    });
+                    n_states += part.states().len();
+                    parts.push(part);
+                }
+                for spec in el.component.cells() {
+                    cells.push(Cell { mass: rho * volume / spec.divisor, ua_ambient: spec.ua_ambient, pump });
                 }
                 element_cells.push(first..cells.len());
                 e += 1;
             }
             branch_cells.push(start..cells.len());
         }
+        // heat inputs, in report order: by group, then by element name
+        let mut heated: Vec<usize> =
+            (0..comps.len()).filter(|&c| !matches!(parts[c].heat_source(), HeatSource::None)).collect();
+        if heated.len() > MAX_HEAT_INPUTS {
+            return Err(BuildError::TooManyHeatInputs(heated.len()));
+        }
+        let names: Vec<String> = comps.iter().map(|cp| net.elements[cp.element].name.clone()).collect();
+        heated.sort_by(|&a, &b| comps[a].group.cmp(&comps[b].group).then_with(|| names[a].cmp(&names[b])));
+        let mut heat_inputs = Vec::new();
+        for (slot, &c) in heated.iter().enumerate() {
+            comps[c].heat = Some(slot);
+            heat_inputs.push(HeatInput { name: format!("{}_heat_w", names[c]), comp: c, source: parts[c].heat_source() });
+        }
+        let mut heated_groups: Vec<usize> = heated.iter().map(|&c| comps[c].group).collect();
+        heated_groups.sort_unstable();
+        heated_groups.dedup();
         let node_mass = net.nodes.iter().map(|n| rho * n.volume.max(NODE_VOLUME_MIN)).collect();
-        let rad_geom = lib.radiator_thermal.core.geometry();
-        let tables = Some(crate::thermal::tables::HtcTables::shared(
-            &lib.motor_thermal.jacket,
-            &lib.inverter_thermal.plate,
-            &lib.radiator_thermal.core,
-            &lib.motor_thermal.three_mass.surface,
-            &lib.inverter_thermal.three_mass.surface,
-            ambient,
-        ));
-        TmsModel {
+        let mut inputs = TmsInputs::idle(ambient);
+        for h in &heat_inputs {
+            if let (HeatSource::Constant(p), Some(s)) = (h.source, comps[h.comp].heat) {
+                inputs.heat[s] = p;
+            }
+        }
+        Ok(TmsModel {
             net,
-            motor: lib.motor_thermal,
-            inverter: lib.inverter_thermal,
-            radiator: lib.radiator_thermal,
-            rad_geom,
             cells,
             branch_cells,
             element_cells,
             node_mass,
             comps,
+            parts,
+            heat_inputs,
+            groups,
+            heated_groups,
+            n_comp_states: n_states,
             rho,
-            inputs: TmsInputs::idle(ambient),
-            tables,
-        }
+            inputs,
+        })
     }
 
     /// Initial state: every temperature at `t0` \[K\], the hydraulic states `hyd`, integrals 0.
@@ -99,5 +126,21 @@ impl TmsModel {
             *v = 0.0;
         }
         x
+    }
+
+    /// The heat input fed by `source` (the motor of a wheel station, say), if the model has
+    /// one.
+    pub fn heat_slot(&self, source: HeatSource) -> Option<usize> {
+        self.heat_inputs.iter().position(|h| h.source == source)
+    }
+
+    /// The heat input of that name, if any.
+    pub fn heat_slot_named(&self, name: &str) -> Option<usize> {
+        self.heat_inputs.iter().position(|h| h.name == name)
+    }
+
+    /// Names of the heat inputs, in input order.
+    pub fn heat_input_names(&self) -> Vec<String> {
+        self.heat_inputs.iter().map(|h| h.name.clone()).collect()
     }
 }

@@ -4,7 +4,8 @@
 //! inlet temperature. Without a drive, the TMS is driven by given inputs (a table of heat
 //! powers and speed, or values held over each step from outside).
 
-use super::{CompKind, TmsInputs, TmsModel};
+use super::{TmsInputs, TmsModel};
+use crate::component::HeatSource;
 use crate::cycle::DriveCycle;
 use crate::interp::locate;
 use crate::powertrain::drive_model::{DriveCommand, DriveModel, idx};
@@ -94,17 +95,15 @@ impl CoupledModel {
     }
 
     /// Torque-limit factors of the wheel stations from the coolant inlet temperatures of
-    /// their motors and inverters (either one above its limit derates the station).
+    /// their components (any one above its limit derates the station).
     #[inline]
     fn factors(&self, xt: &[f64]) -> [f64; N_WHEELS] {
         let mut f = self.drive.as_ref().map(|d| d.torque_factor).unwrap_or([1.0; N_WHEELS]);
         if self.derating.enabled {
-            for cp in &self.tms.comps {
-                let (w, limit) = match cp.kind {
-                    CompKind::Motor(w) => (w, self.tms.motor.three_mass.max_inlet_temp),
-                    CompKind::Inverter(w) => (w, self.tms.inverter.three_mass.max_inlet_temp),
-                    CompKind::Radiator => continue,
-                };
+            for (c, cp) in self.tms.comps.iter().enumerate() {
+                let part = &self.tms.parts[c];
+                let Some(w) = part.station() else { continue };
+                let limit = part.max_inlet_temp();
                 let q = xt[self.tms.net.q_index(cp.branch)];
                 let inlet = self.tms.upwind(xt, cp.branch, cp.cell, q);
                 f[w] = f[w].min((1.0 - (inlet - limit) / self.derating.band).clamp(0.0, 1.0));
@@ -113,10 +112,27 @@ impl CoupledModel {
         f
     }
 
+    /// The heat power of heat input `s` from a drive evaluation `e` (held inputs for
+    /// components fed from outside) \[W\].
+    #[inline]
+    fn drive_heat(&self, s: usize, e: &DriveEval) -> f64 {
+        match self.tms.heat_inputs[s].source {
+            HeatSource::DriveMotor(w) => e.wheel[w].motor_heat,
+            HeatSource::DriveInverter(w) => e.wheel[w].inverter_heat,
+            HeatSource::Battery { resistance, voltage } => {
+                let i = e.battery_power / voltage;
+                resistance * i * i
+            }
+            HeatSource::Constant(p) => p,
+            HeatSource::Input | HeatSource::None => self.tms.inputs.heat[s],
+        }
+    }
+
     /// Drive evaluation (with derating) and TMS inputs at (t, x).
     #[inline]
     pub fn evaluate(&self, t: f64, x: &[f64]) -> (Option<DriveEval>, TmsInputs) {
         let xt = &x[self.tms0()..];
+        let n = self.tms.heat_inputs.len();
         match &self.drive {
             Some(d) => {
                 let e = d.eval_with(t, &x[..idx::LEN], &self.factors(xt));
@@ -126,9 +142,8 @@ impl CoupledModel {
                     fan: self.fan,
                     ..TmsInputs::idle(self.ambient)
                 };
-                for w in 0..N_WHEELS {
-                    u.motor_heat[w] = e.wheel[w].motor_heat;
-                    u.inverter_heat[w] = e.wheel[w].inverter_heat;
+                for s in 0..n {
+                    u.heat[s] = self.drive_heat(s, &e);
                 }
                 (Some(e), u)
             }
@@ -137,9 +152,8 @@ impl CoupledModel {
                     let (t0, u0, du) = &self.seg;
                     let s = t - t0;
                     let mut u = *u0;
-                    for w in 0..N_WHEELS {
-                        u.motor_heat[w] += s * du.motor_heat[w];
-                        u.inverter_heat[w] += s * du.inverter_heat[w];
+                    for k in 0..n {
+                        u.heat[k] += s * du.heat[k];
                     }
                     u.vehicle_speed += s * du.vehicle_speed;
                     u.ambient += s * du.ambient;
@@ -161,9 +175,8 @@ impl CoupledModel {
 
 fn lerp_inputs(a: &TmsInputs, b: &TmsInputs, dt: f64) -> TmsInputs {
     let mut d = TmsInputs::idle(0.0);
-    for w in 0..N_WHEELS {
-        d.motor_heat[w] = (b.motor_heat[w] - a.motor_heat[w]) / dt;
-        d.inverter_heat[w] = (b.inverter_heat[w] - a.inverter_heat[w]) / dt;
+    for k in 0..a.heat.len() {
+        d.heat[k] = (b.heat[k] - a.heat[k]) / dt;
     }
     d.vehicle_speed = (b.vehicle_speed - a.vehicle_speed) / dt;
     d.ambient = (b.ambient - a.ambient) / dt;
@@ -192,8 +205,8 @@ impl OdeSystem for CoupledModel {
             inputs = vec![idx::SPEED, idx::DRIVER_I];
             if self.derating.enabled {
                 // torque limits read the motors' and inverters' inlet cells
-                for cp in &self.tms.comps {
-                    if !matches!(cp.kind, CompKind::Radiator) {
+                for (c, cp) in self.tms.comps.iter().enumerate() {
+                    if self.tms.parts[c].station().is_some() {
                         let r = &self.tms.branch_cells[cp.branch];
                         let br = &self.tms.net.branches[cp.branch];
                         let c0 = nd + self.tms.cell0();
@@ -260,23 +273,13 @@ impl OdeSystem for CoupledModel {
         let (c0, k0) = (nd + tms.cell0(), nd + tms.comp0());
         let mut total = 0.0;
         for (c, cp) in tms.comps.iter().enumerate() {
-            let (dp, kf, cb) = match cp.kind {
-                CompKind::Motor(w) => (
-                    e1.wheel[w].motor_heat - e0.wheel[w].motor_heat,
-                    tms.motor.three_mass.k_heat_fluid,
-                    tms.motor.three_mass.body_capacity,
-                ),
-                CompKind::Inverter(w) => (
-                    e1.wheel[w].inverter_heat - e0.wheel[w].inverter_heat,
-                    tms.inverter.three_mass.k_heat_fluid,
-                    tms.inverter.three_mass.body_capacity,
-                ),
-                CompKind::Radiator => continue,
-            };
-            let dp = dp / dt;
+            let Some(s) = cp.heat else { continue };
+            let dp = (self.drive_heat(s, &e1) - self.drive_heat(s, &e0)) / dt;
             total += dp;
-            ft[c0 + cp.cell] = kf * dp / (tms.cells[cp.cell].mass * cool.cp(xt[tms.cell0() + cp.cell]));
-            ft[k0 + 2 * c] = (1.0 - kf) * dp / cb;
+            let own = k0 + cp.state..k0 + cp.state + cp.n_states;
+            let fluid = tms.parts[c].heat_rate(dp, &mut ft[own]);
+            ft[c0 + cp.cell] = fluid / (tms.cells[cp.cell].mass * cool.cp(xt[tms.cell0() + cp.cell]));
+            ft[nd + tms.group_integral(cp.group)] += dp;
         }
         ft[nd + tms.integrals() + super::integral::DRIVE_HEAT] = total;
     }

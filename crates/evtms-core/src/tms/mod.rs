@@ -12,36 +12,32 @@ pub mod build;
 pub mod coupled;
 pub mod observe;
 
-use crate::circuit::{InverterThermal, MotorThermal, RadiatorThermal};
+use crate::component::{HeatSource, Local, LocalPattern, ThermalPart, ThermalView};
 use crate::fluid::Air;
 use crate::hydraulic::Network;
-use crate::powertrain::N_WHEELS;
 use crate::system::{Pattern, StateInfo, StateKind};
-use crate::thermal::models::RadiatorGeometry;
-use crate::thermal::three_mass::ThreeMass;
 
-/// What a three-mass component is.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum CompKind {
-    /// in-wheel motor of a wheel station
-    Motor(usize),
-    /// inverter of a wheel station
-    Inverter(usize),
-    /// the radiator
-    Radiator,
-}
+/// Most heat inputs (heated components) a model may have (inputs are kept in a fixed array,
+/// so that they can be copied without allocation).
+pub const MAX_HEAT_INPUTS: usize = 32;
 
-/// One three-mass component placed in the network.
+/// A component with masses of its own, placed in the network.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Comp {
-    /// which component
-    pub kind: CompKind,
     /// its element
     pub element: usize,
     /// its branch
     pub branch: usize,
     /// its coolant cell
     pub cell: usize,
+    /// offset of its own states after [`TmsModel::comp0`]
+    pub state: usize,
+    /// number of its own states
+    pub n_states: usize,
+    /// its heat input (index into [`TmsInputs::heat`]; `None`: no heat)
+    pub heat: Option<usize>,
+    /// its report group (index into [`TmsModel::groups`])
+    pub group: usize,
 }
 
 /// A coolant cell (perfectly mixed volume).
@@ -55,13 +51,22 @@ pub struct Cell {
     pub pump: Option<usize>,
 }
 
+/// One heat input of the model: a heated component's heat power.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeatInput {
+    /// input name, `ELEMENT_heat_w`
+    pub name: String,
+    /// the component it heats
+    pub comp: usize,
+    /// where the power comes from when a drive model runs
+    pub source: HeatSource,
+}
+
 /// Inputs of the TMS, held (or linear) over a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TmsInputs {
-    /// heat power of each motor \[W\]
-    pub motor_heat: [f64; N_WHEELS],
-    /// heat power of each inverter \[W\]
-    pub inverter_heat: [f64; N_WHEELS],
+    /// heat power of each heated component, by heat input (see [`TmsModel::heat_inputs`]) \[W\]
+    pub heat: [f64; MAX_HEAT_INPUTS],
     /// vehicle speed (ram air, body-to-air convection) \[m/s\]
     pub vehicle_speed: f64,
     /// ambient temperature \[K\]
@@ -73,37 +78,25 @@ pub struct TmsInputs {
 impl TmsInputs {
     /// No heat, standstill, fan off, at ambient `ambient` \[K\].
     pub fn idle(ambient: f64) -> Self {
-        Self { motor_heat: [0.0; N_WHEELS], inverter_heat: [0.0; N_WHEELS], vehicle_speed: 0.0, ambient, fan: 0.0 }
+        Self { heat: [0.0; MAX_HEAT_INPUTS], vehicle_speed: 0.0, ambient, fan: 0.0 }
     }
 }
 
-/// Index of each integral (after the offset [`TmsModel::integrals`]).
+/// Index of each integral (after the offset [`TmsModel::integrals`]); one more per report
+/// group follows them: the heat of that group's components.
 pub mod integral {
-    /// heat put into the coolant circuit by motors and inverters \[J\]
+    /// heat put into the coolant circuit by every heated component \[J\]
     pub const DRIVE_HEAT: usize = 0;
     /// electric energy of all pumps, which ends up as heat in the coolant \[J\]
     pub const PUMP: usize = 1;
-    /// heat rejected by the radiator to its air stream \[J\]
+    /// heat rejected by the radiators to their air streams \[J\]
     pub const RADIATOR: usize = 2;
-    /// heat lost to ambient by motors, inverters and hoses \[J\]
+    /// heat lost to ambient by components and hoses \[J\]
     pub const AMBIENT: usize = 3;
-    /// time with any motor or inverter coolant inlet above its derating limit \[s\]
+    /// time with any coolant inlet above its derating limit \[s\]
     pub const ABOVE_DERATING: usize = 4;
-    /// number of integrals
+    /// number of integrals before the groups'
     pub const LEN: usize = 5;
-}
-
-/// Heat-transfer state of one component at one instant (for outputs).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CompFlows {
-    /// fluid–body conductance \[W/K\]
-    pub ua_fluid_body: f64,
-    /// body–air conductance \[W/K\]
-    pub ua_body_air: f64,
-    /// air mass flow through the air mass \[kg/s\]
-    pub air_flow: f64,
-    /// coolant inlet temperature (upwind neighbour) \[K\]
-    pub inlet: f64,
 }
 
 /// The TMS model.
@@ -111,14 +104,6 @@ pub struct CompFlows {
 pub struct TmsModel {
     /// the coolant network
     pub net: Network,
-    /// motor data
-    pub motor: MotorThermal,
-    /// inverter data
-    pub inverter: InverterThermal,
-    /// radiator data
-    pub radiator: RadiatorThermal,
-    /// derived radiator geometry
-    pub rad_geom: RadiatorGeometry,
     /// coolant cells
     pub cells: Vec<Cell>,
     /// cells of each branch, in flow order (contiguous)
@@ -127,14 +112,33 @@ pub struct TmsModel {
     pub element_cells: Vec<std::ops::Range<usize>>,
     /// coolant mass of each node's own volume \[kg\]
     pub node_mass: Vec<f64>,
-    /// three-mass components
+    /// components with masses of their own
     pub comps: Vec<Comp>,
+    /// their thermal parts (same order)
+    pub parts: Vec<Box<dyn ThermalPart>>,
+    /// heat inputs
+    pub heat_inputs: Vec<HeatInput>,
+    /// report groups (`motor`, `inverter`, …)
+    pub groups: Vec<String>,
+    /// the groups with heated components: those the aggregate outputs report
+    pub heated_groups: Vec<usize>,
+    /// number of component states
+    pub n_comp_states: usize,
     /// density used for coolant masses and mass flows (incompressible thermal model) \[kg/m³\]
     pub rho: f64,
     /// inputs for the current step
     pub inputs: TmsInputs,
-    /// tabulated heat-transfer coefficients (`None`: evaluate the correlations directly)
-    pub tables: Option<std::sync::Arc<crate::thermal::tables::HtcTables>>,
+}
+
+/// Heat-transfer state of one component at one instant (for reports).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CompFlows {
+    /// fluid–body conductance \[W/K\]
+    pub ua_fluid_body: f64,
+    /// body–air conductance \[W/K\]
+    pub ua_body_air: f64,
+    /// coolant inlet temperature (upwind neighbour) \[K\]
+    pub inlet: f64,
 }
 
 impl TmsModel {
@@ -148,7 +152,7 @@ impl TmsModel {
     pub fn node0(&self) -> usize {
         self.net.len() + self.cells.len()
     }
-    /// Offset of the component bodies and air masses (body of comp c at comp0 + 2c).
+    /// Offset of the components' own states (those of comp c at comp0 + comps\[c\].state).
     #[inline]
     pub fn comp0(&self) -> usize {
         self.node0() + self.net.nodes.len()
@@ -156,15 +160,35 @@ impl TmsModel {
     /// Offset of the integrals.
     #[inline]
     pub fn integrals(&self) -> usize {
-        self.comp0() + 2 * self.comps.len()
+        self.comp0() + self.n_comp_states
+    }
+    /// Offset of the heat integral of report group `g`.
+    #[inline]
+    pub fn group_integral(&self, g: usize) -> usize {
+        self.integrals() + integral::LEN + g
     }
     /// Number of states.
     pub fn len(&self) -> usize {
-        self.integrals() + integral::LEN
+        self.integrals() + integral::LEN + self.groups.len()
     }
     /// True when empty.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+    /// The own states of component `c` in state `x`.
+    #[inline]
+    pub fn own<'a>(&self, x: &'a [f64], c: usize) -> &'a [f64] {
+        let cp = &self.comps[c];
+        let k = self.comp0() + cp.state;
+        &x[k..k + cp.n_states]
+    }
+    /// Index of the report group `name`.
+    pub fn group_index(&self, name: &str) -> Option<usize> {
+        self.groups.iter().position(|g| g == name)
+    }
+    /// Name of component `c`'s element.
+    pub fn comp_name(&self, c: usize) -> &str {
+        &self.net.elements[self.comps[c].element].name
     }
 
     /// Mean coolant temperature of element `e` in state `x` \[K\].
@@ -194,101 +218,41 @@ impl TmsModel {
         }
     }
 
-    /// Heat power of a component for the inputs \[W\].
+    /// What component `c`'s part sees in state `x` for inputs `u`.
     #[inline]
-    fn comp_heat(&self, kind: CompKind, u: &TmsInputs) -> f64 {
-        match kind {
-            CompKind::Motor(w) => u.motor_heat[w],
-            CompKind::Inverter(w) => u.inverter_heat[w],
-            CompKind::Radiator => 0.0,
-        }
-    }
-
-    /// Heat-transfer state of component `c`.
-    #[inline]
-    pub fn comp_flows(&self, x: &[f64], c: usize, u: &TmsInputs) -> CompFlows {
+    pub fn view<'a>(&'a self, x: &'a [f64], c: usize, u: &'a TmsInputs) -> ThermalView<'a> {
         let cp = &self.comps[c];
         let q = x[self.net.q_index(cp.branch)];
-        let tf = x[self.cell0() + cp.cell];
-        let tb = x[self.comp0() + 2 * c];
-        let ta = x[self.comp0() + 2 * c + 1];
-        let inlet = self.upwind(x, cp.branch, cp.cell, q);
-        let cool = &self.net.coolant;
-        if let Some(tb_) = &self.tables {
-            let mu = self.net.viscosity.eval(tf);
-            let dt = tb - ta;
-            let surface_ua = |s: &crate::thermal::tables::SurfaceTable| {
-                // heat flow over ΔT; at ΔT → 0 the limit of the table's first cells
-                let d = if dt.abs() < 1e-3 { 1e-3 } else { dt };
-                s.heat(u.vehicle_speed, d) / d
-            };
-            let (ua_fb, ua_ba, air_flow) = match cp.kind {
-                CompKind::Motor(_) => {
-                    let tm = &self.motor.three_mass;
-                    let rho_a = Air.density(u.ambient);
-                    (
-                        tb_.jacket.eval(cool, mu, q, tf),
-                        surface_ua(&tb_.motor_surface),
-                        rho_a
-                            * tm.air_flow_area
-                            * (tm.surface.speed_factor * u.vehicle_speed.abs() + tm.natural_air_speed),
-                    )
-                }
-                CompKind::Inverter(_) => {
-                    let tm = &self.inverter.three_mass;
-                    let rho_a = Air.density(u.ambient);
-                    (
-                        tb_.plate.eval(cool, mu, q, tf),
-                        surface_ua(&tb_.inverter_surface),
-                        rho_a
-                            * tm.air_flow_area
-                            * (tm.surface.speed_factor * u.vehicle_speed.abs() + tm.natural_air_speed),
-                    )
-                }
-                CompKind::Radiator => {
-                    let v_face = self.radiator.core.face_velocity(u.vehicle_speed, u.fan);
-                    (
-                        tb_.radiator_coolant.eval(cool, mu, q, tf),
-                        tb_.radiator_air.eval(v_face, ta),
-                        // the air enters at ambient
-                        Air.density(u.ambient) * v_face * self.rad_geom.a_face,
-                    )
-                }
-            };
-            return CompFlows { ua_fluid_body: ua_fb, ua_body_air: ua_ba, air_flow, inlet };
+        ThermalView {
+            fluid: x[self.cell0() + cp.cell],
+            flow: q,
+            inlet: self.upwind(x, cp.branch, cp.cell, q),
+            own: self.own(x, c),
+            coolant: &self.net.coolant,
+            viscosity: &self.net.viscosity,
+            inputs: u,
+            air_cp: Air.cp(u.ambient),
+            air_volumetric_capacity: Self::air_volumetric_capacity(),
         }
-        let (ua_fb, ua_ba, air_flow) = match cp.kind {
-            CompKind::Motor(_) => {
-                let tm = &self.motor.three_mass;
-                let rho_a = Air.density(u.ambient);
-                (
-                    self.motor.jacket.ua(cool, q, tf),
-                    tm.surface.ua(&Air, u.vehicle_speed, tb, ta),
-                    rho_a * tm.air_flow_area * (tm.surface.speed_factor * u.vehicle_speed.abs() + tm.natural_air_speed),
-                )
-            }
-            CompKind::Inverter(_) => {
-                let tm = &self.inverter.three_mass;
-                let rho_a = Air.density(u.ambient);
-                (
-                    self.inverter.plate.ua(cool, q, tf),
-                    tm.surface.ua(&Air, u.vehicle_speed, tb, ta),
-                    rho_a * tm.air_flow_area * (tm.surface.speed_factor * u.vehicle_speed.abs() + tm.natural_air_speed),
-                )
-            }
-            CompKind::Radiator => {
-                let core = &self.radiator.core;
-                let v_face = core.face_velocity(u.vehicle_speed, u.fan);
-                let (ua_air, _) = core.air_side(&self.rad_geom, &Air, v_face, ta);
-                let m_air = Air.density(u.ambient) * v_face * self.rad_geom.a_face;
-                (core.ua_coolant(&self.rad_geom, cool, q, tf), ua_air, m_air)
-            }
-        };
-        CompFlows { ua_fluid_body: ua_fb, ua_body_air: ua_ba, air_flow, inlet }
     }
 
-    /// Right-hand side of this model's states `x` into `dx` for inputs `u`; `torque_factor`
-    /// is not touched here (derating is applied by the coupled model).
+    /// Heat-transfer state of component `c` (for reports).
+    pub fn comp_flows(&self, x: &[f64], c: usize, u: &TmsInputs) -> CompFlows {
+        let v = self.view(x, c, u);
+        let (ua_fluid_body, ua_body_air) = self.parts[c].conductances(&v);
+        CompFlows { ua_fluid_body, ua_body_air, inlet: v.inlet }
+    }
+
+    /// Heat power of component `c` for the inputs \[W\].
+    #[inline]
+    pub fn comp_heat(&self, c: usize, u: &TmsInputs) -> f64 {
+        match self.comps[c].heat {
+            Some(s) => u.heat[s],
+            None => 0.0,
+        }
+    }
+
+    /// Right-hand side of this model's states `x` into `dx` for inputs `u`.
     pub fn rhs_into(&self, x: &[f64], u: &TmsInputs, dx: &mut [f64]) {
         let net = &self.net;
         let nh = net.len();
@@ -332,47 +296,43 @@ impl TmsModel {
                 pump_power += ps[p].power;
             }
         }
-        // three-mass components
+        // components with masses of their own
+        let g0 = i0 + integral::LEN;
+        for v in &mut dx[g0..g0 + self.groups.len()] {
+            *v = 0.0;
+        }
         let mut drive_heat = 0.0;
         let mut radiator_heat = 0.0;
         let mut above = false;
-        let air = Air;
-        let ca = air.cp(u.ambient);
-        let air_cap = Self::air_volumetric_capacity();
-        for c in 0..self.comps.len() {
-            let cp = self.comps[c];
-            let f = self.comp_flows(x, c, u);
-            let tf = x[c0 + cp.cell];
-            let tb = x[k0 + 2 * c];
-            let ta = x[k0 + 2 * c + 1];
-            let p = self.comp_heat(cp.kind, u);
-            let (kf, cb, va, limit) = match cp.kind {
-                CompKind::Motor(_) => {
-                    let t = &self.motor.three_mass;
-                    (t.k_heat_fluid, t.body_capacity, t.air_volume, t.max_inlet_temp)
-                }
-                CompKind::Inverter(_) => {
-                    let t = &self.inverter.three_mass;
-                    (t.k_heat_fluid, t.body_capacity, t.air_volume, t.max_inlet_temp)
-                }
-                CompKind::Radiator => (0.0, self.radiator.body_capacity, self.rad_geom.air_volume, f64::INFINITY),
+        let (air_cp, air_cap) = (Air.cp(u.ambient), Self::air_volumetric_capacity());
+        for (c, cp) in self.comps.iter().enumerate() {
+            let part = &self.parts[c];
+            let q = x[net.q_index(cp.branch)];
+            let v = ThermalView {
+                fluid: x[c0 + cp.cell],
+                flow: q,
+                inlet: self.upwind(x, cp.branch, cp.cell, q),
+                own: &x[k0 + cp.state..k0 + cp.state + cp.n_states],
+                coolant: cool,
+                viscosity: &net.viscosity,
+                inputs: u,
+                air_cp,
+                air_volumetric_capacity: air_cap,
+            };
+            let p = match cp.heat {
+                Some(s) => u.heat[s],
+                None => 0.0,
             };
             drive_heat += p;
-            above |= f.inlet > limit;
-            let tm = ThreeMass {
-                k_heat_fluid: kf,
-                ua_fluid_body: f.ua_fluid_body,
-                ua_body_air: f.ua_body_air,
-                air_capacity_flow: ca * f.air_flow,
-            };
-            let h = tm.heat_flows(tf, tb, ta, p, u.ambient);
+            above |= v.inlet > part.max_inlet_temp();
+            let h = part.rhs(&v, p, &mut dx[k0 + cp.state..k0 + cp.state + cp.n_states]);
             dx[c0 + cp.cell] += h.fluid;
-            dx[k0 + 2 * c] = h.body / cb;
-            dx[k0 + 2 * c + 1] = h.air / (va * air_cap);
-            match cp.kind {
-                CompKind::Radiator => radiator_heat += h.air_out,
-                _ => ambient_loss += h.air_out,
+            if part.rejects_heat() {
+                radiator_heat += h.air_out;
+            } else {
+                ambient_loss += h.air_out;
             }
+            dx[g0 + cp.group] += p;
         }
         // capacities
         for (i, cell) in self.cells.iter().enumerate() {
@@ -401,7 +361,7 @@ impl TmsModel {
     /// Heat stored in the model's masses relative to `x0` \[J\].
     pub fn stored_heat(&self, x: &[f64], x0: &[f64]) -> f64 {
         let cool = &self.net.coolant;
-        let (c0, n0, k0) = (self.cell0(), self.node0(), self.comp0());
+        let (c0, n0) = (self.cell0(), self.node0());
         let mut e = 0.0;
         for (i, cell) in self.cells.iter().enumerate() {
             e += cell.mass * (cool.enthalpy(x[c0 + i]) - cool.enthalpy(x0[c0 + i]));
@@ -409,15 +369,8 @@ impl TmsModel {
         for (n, m) in self.node_mass.iter().enumerate() {
             e += m * (cool.enthalpy(x[n0 + n]) - cool.enthalpy(x0[n0 + n]));
         }
-        for (c, cp) in self.comps.iter().enumerate() {
-            let (cb, va) = match cp.kind {
-                CompKind::Motor(_) => (self.motor.three_mass.body_capacity, self.motor.three_mass.air_volume),
-                CompKind::Inverter(_) => (self.inverter.three_mass.body_capacity, self.inverter.three_mass.air_volume),
-                CompKind::Radiator => (self.radiator.body_capacity, self.rad_geom.air_volume),
-            };
-            e += cb * (x[k0 + 2 * c] - x0[k0 + 2 * c]);
-            let (ta, ta0) = (x[k0 + 2 * c + 1], x0[k0 + 2 * c + 1]);
-            e += va * Self::air_volumetric_capacity() * (ta - ta0);
+        for c in 0..self.comps.len() {
+            self.parts[c].stored_heat(self.own(x, c), self.own(x0, c), &mut e);
         }
         e
     }
@@ -439,10 +392,22 @@ impl TmsModel {
         self.pattern_with(pat, off, &[], false);
     }
 
+    /// The state index (in the caller's numbering) of a part's local state.
+    fn local_index(&self, off: usize, c: usize, l: Local) -> Option<usize> {
+        let cp = &self.comps[c];
+        match l {
+            Local::Fluid => Some(off + self.cell0() + cp.cell),
+            Local::Own(i) if i < cp.n_states => Some(off + self.comp0() + cp.state + i),
+            Local::Own(_) => None,
+            Local::Flow => Some(off + self.net.q_index(cp.branch)),
+            Local::Inputs => None,
+        }
+    }
+
     fn pattern_with(&self, pat: &mut Pattern, off: usize, input_states: &[usize], coupling: bool) {
         let viscosity = coupling;
         let net = &self.net;
-        let (c0, n0, k0, i0) = (self.cell0(), self.node0(), self.comp0(), self.integrals());
+        let (c0, n0, i0) = (self.cell0(), self.node0(), self.integrals());
         net.pattern_into(pat, off, |e| {
             if viscosity { self.element_cells[e].clone().map(|i| off + c0 + i).collect() } else { Vec::new() }
         });
@@ -487,24 +452,35 @@ impl TmsModel {
         }
         let ii = |k: usize| off + i0 + k;
         for (c, cp) in self.comps.iter().enumerate() {
-            let (f, b, a) = (off + c0 + cp.cell, off + k0 + 2 * c, off + k0 + 2 * c + 1);
+            let mut lp = LocalPattern::default();
+            self.parts[c].pattern(&mut lp);
+            for &(row, col) in &lp.entries {
+                let Some(r) = self.local_index(off, c, row).filter(|_| !matches!(row, Local::Flow | Local::Inputs))
+                else {
+                    continue;
+                };
+                match col {
+                    Local::Inputs => pat.add_all(r, input_states.iter().copied()),
+                    Local::Flow if !coupling => {}
+                    _ => {
+                        if let Some(k) = self.local_index(off, c, col) {
+                            pat.add(r, k);
+                        }
+                    }
+                }
+            }
+            for &col in &lp.air_out {
+                if let Some(k) = self.local_index(off, c, col) {
+                    pat.add(ii(integral::RADIATOR), k);
+                    pat.add(ii(integral::AMBIENT), k);
+                }
+            }
             let q = off + net.q_index(cp.branch);
             let r = self.branch_cells[cp.branch].clone();
-            let up = if cp.cell > r.start { vec![f - 1] } else { vec![off + n0 + net.branches[cp.branch].from] };
-            let down = if cp.cell + 1 < r.end { vec![f + 1] } else { vec![off + n0 + net.branches[cp.branch].to] };
-            pat.add_all(f, [b]);
-            pat.add_all(b, [f, a]);
-            if coupling {
-                pat.add_all(f, [q]);
-                pat.add_all(b, [q]);
-            }
-            pat.add_all(a, [b]);
-            for row in [f, b, a] {
-                pat.add_all(row, input_states.iter().copied());
-            }
-            pat.add_all(ii(integral::RADIATOR), [a]);
-            pat.add_all(ii(integral::AMBIENT), [a]);
-            pat.add_all(ii(integral::ABOVE_DERATING), up.iter().chain(down.iter()).copied().chain([q]));
+            let f = off + c0 + cp.cell;
+            let up = if cp.cell > r.start { f - 1 } else { off + n0 + net.branches[cp.branch].from };
+            let down = if cp.cell + 1 < r.end { f + 1 } else { off + n0 + net.branches[cp.branch].to };
+            pat.add_all(ii(integral::ABOVE_DERATING), [up, down, q]);
         }
         for (i, cell) in self.cells.iter().enumerate() {
             if cell.ua_ambient > 0.0 {
@@ -515,6 +491,9 @@ impl TmsModel {
             pat.add_all(ii(integral::PUMP), pump_deps(p));
         }
         pat.add_all(ii(integral::DRIVE_HEAT), input_states.iter().copied());
+        for g in 0..self.groups.len() {
+            pat.add_all(ii(integral::LEN + g), input_states.iter().copied());
+        }
     }
 
     /// State descriptions.
@@ -528,13 +507,17 @@ impl TmsModel {
         for n in &self.net.nodes {
             s.push(StateInfo::new(format!("temp.node.{}", n.name), StateKind::Temperature));
         }
-        for c in &self.comps {
-            let name = &self.net.elements[c.element].name;
-            s.push(StateInfo::new(format!("temp.{name}.body"), StateKind::Temperature));
-            s.push(StateInfo::new(format!("temp.{name}.air"), StateKind::Temperature));
+        for (c, part) in self.parts.iter().enumerate() {
+            let name = self.comp_name(c);
+            for st in part.states() {
+                s.push(StateInfo::new(format!("temp.{name}.{st}"), StateKind::Temperature));
+            }
         }
         for n in ["drive_heat", "pump_energy", "radiator_heat", "ambient_loss", "time_above_derating"] {
             s.push(StateInfo::new(format!("integral.{n}"), StateKind::Integral));
+        }
+        for g in &self.groups {
+            s.push(StateInfo::new(format!("integral.heat.{g}"), StateKind::Integral));
         }
         s
     }

@@ -1,53 +1,40 @@
-//! Output columns of the coupled model (units in every name), filled without allocation.
+//! Output columns of the coupled model (units in every name), filled without allocation:
+//! overall figures, aggregates per report group of heated components (warmest body and
+//! inlet, smallest flow), every pump, every branch's flow, and every component's own columns.
 
-use super::CompKind;
 use super::coupled::CoupledModel;
 use crate::system::Observed;
 use crate::units::{k_to_c, m3s_to_lpm, ms_to_kmh};
 
-impl CoupledModel {
-    fn comp_name(&self, c: usize) -> &str {
-        &self.tms.net.elements[self.tms.comps[c].element].name
-    }
-}
+/// Columns before the per-group aggregates.
+const HEAD: [&str; 7] =
+    ["time_s", "speed_kmh", "wheel_power_kw", "drive_heat_kw", "radiator_heat_kw", "ambient_c", "pump_power_w"];
 
 impl Observed for CoupledModel {
     fn output_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = [
-            "time_s",
-            "speed_kmh",
-            "wheel_power_kw",
-            "drive_heat_kw",
-            "radiator_heat_kw",
-            "ambient_c",
-            "pump_power_w",
-            "motor_body_max_c",
-            "inverter_body_max_c",
-            "motor_inlet_max_c",
-            "inverter_inlet_max_c",
-            "derating_margin_min_k",
-            "motor_flow_min_lpm",
-            "inverter_flow_min_lpm",
-            "pump_efficiency_min",
-            "pump_efficiency_max",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-        for p in &self.tms.net.pumps {
+        let tms = &self.tms;
+        let g = |suffix: &'static str| tms.heated_groups.iter().map(move |&i| format!("{}_{suffix}", tms.groups[i]));
+        let mut v: Vec<String> = HEAD.iter().map(|s| s.to_string()).collect();
+        v.extend(g("body_max_c"));
+        v.extend(g("inlet_max_c"));
+        v.push("derating_margin_min_k".into());
+        v.extend(g("flow_min_lpm"));
+        v.push("pump_efficiency_min".into());
+        v.push("pump_efficiency_max".into());
+        for p in &tms.net.pumps {
             v.push(format!("cmd_{}", p.name));
             v.push(format!("power_{}_w", p.name));
             v.push(format!("efficiency_{}", p.name));
         }
-        for b in &self.tms.net.branches {
+        for b in &tms.net.branches {
             v.push(format!("flow_{}_lpm", b.name));
         }
-        for c in 0..self.tms.comps.len() {
-            let n = self.comp_name(c);
-            if !matches!(self.tms.comps[c].kind, CompKind::Radiator) {
+        for (c, cp) in tms.comps.iter().enumerate() {
+            let n = tms.comp_name(c);
+            if cp.heat.is_some() {
                 v.push(format!("{n}_heat_w"));
             }
-            for s in ["inlet_c", "fluid_c", "body_c", "air_c", "ua_fluid_body_w_per_k", "ua_body_air_w_per_k"] {
+            for s in tms.parts[c].outputs() {
                 v.push(format!("{n}_{s}"));
             }
         }
@@ -59,12 +46,20 @@ impl Observed for CoupledModel {
         let xt = &x[self.tms0()..];
         let tms = &self.tms;
         let net = &tms.net;
+        let ng = tms.heated_groups.len();
+        let (body0, inlet0, margin_at, flow0) = (HEAD.len(), HEAD.len() + ng, HEAD.len() + 2 * ng, HEAD.len() + 2 * ng + 1);
+        let eta_at = flow0 + ng;
         out[0] = t;
         out[1] = ms_to_kmh(u.vehicle_speed);
         out[2] = e.map(|e| e.wheel_power * 1e-3).unwrap_or(0.0);
-        out[3] = (u.motor_heat.iter().sum::<f64>() + u.inverter_heat.iter().sum::<f64>()) * 1e-3;
+        out[3] = u.heat[..tms.heat_inputs.len()].iter().sum::<f64>() * 1e-3;
         out[5] = k_to_c(u.ambient);
-        let mut k = 16;
+        for i in 0..ng {
+            out[body0 + i] = f64::NEG_INFINITY;
+            out[inlet0 + i] = f64::NEG_INFINITY;
+            out[flow0 + i] = f64::INFINITY;
+        }
+        let mut k = eta_at + 2;
         let (mut pump_power, mut eta_min, mut eta_max) = (0.0, f64::INFINITY, f64::NEG_INFINITY);
         for p in 0..net.pumps.len() {
             let s = net.pump_state(p, &xt[..net.len()]);
@@ -79,56 +74,35 @@ impl Observed for CoupledModel {
             k += 3;
         }
         out[6] = pump_power;
-        out[14] = if eta_min.is_finite() { eta_min } else { 0.0 };
-        out[15] = if eta_max.is_finite() { eta_max } else { 0.0 };
-        let (mut mq, mut iq) = (f64::INFINITY, f64::INFINITY);
+        out[eta_at] = if eta_min.is_finite() { eta_min } else { 0.0 };
+        out[eta_at + 1] = if eta_max.is_finite() { eta_max } else { 0.0 };
         for b in 0..net.branches.len() {
             out[k] = m3s_to_lpm(xt[net.q_index(b)]);
             k += 1;
         }
-        let (mut mb, mut ib, mut mi, mut ii, mut margin) =
-            (f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::INFINITY);
-        let (c0, k0) = (tms.cell0(), tms.comp0());
-        for c in 0..tms.comps.len() {
-            let cp = tms.comps[c];
-            let f = tms.comp_flows(xt, c, &u);
-            let (tf, tb, ta) = (xt[c0 + cp.cell], xt[k0 + 2 * c], xt[k0 + 2 * c + 1]);
-            let q = m3s_to_lpm(xt[net.q_index(cp.branch)]);
-            match cp.kind {
-                CompKind::Motor(w) => {
-                    out[k] = u.motor_heat[w];
-                    k += 1;
-                    mb = mb.max(tb);
-                    mi = mi.max(f.inlet);
-                    margin = margin.min(tms.motor.three_mass.max_inlet_temp - f.inlet);
-                    mq = mq.min(q);
-                }
-                CompKind::Inverter(w) => {
-                    out[k] = u.inverter_heat[w];
-                    k += 1;
-                    ib = ib.max(tb);
-                    ii = ii.max(f.inlet);
-                    margin = margin.min(tms.inverter.three_mass.max_inlet_temp - f.inlet);
-                    iq = iq.min(q);
-                }
-                CompKind::Radiator => {
-                    out[4] = crate::fluid::Air.cp(u.ambient) * f.air_flow * (ta - u.ambient) * 1e-3;
-                }
+        let mut margin = f64::INFINITY;
+        let mut rejected = 0.0;
+        for (c, cp) in tms.comps.iter().enumerate() {
+            let part = &tms.parts[c];
+            let v = tms.view(xt, c, &u);
+            if let Some(s) = cp.heat {
+                out[k] = u.heat[s];
+                k += 1;
             }
-            out[k] = k_to_c(f.inlet);
-            out[k + 1] = k_to_c(tf);
-            out[k + 2] = k_to_c(tb);
-            out[k + 3] = k_to_c(ta);
-            out[k + 4] = f.ua_fluid_body;
-            out[k + 5] = f.ua_body_air;
-            k += 6;
+            let n = part.outputs().len();
+            let o = part.observe(&v, &mut out[k..k + n]);
+            k += n;
+            if part.rejects_heat() {
+                rejected += o.air_out;
+            }
+            margin = margin.min(part.max_inlet_temp() - o.inlet);
+            if let Some(i) = tms.heated_groups.iter().position(|&g| g == cp.group) {
+                out[body0 + i] = out[body0 + i].max(k_to_c(o.body));
+                out[inlet0 + i] = out[inlet0 + i].max(k_to_c(o.inlet));
+                out[flow0 + i] = out[flow0 + i].min(m3s_to_lpm(v.flow));
+            }
         }
-        out[7] = k_to_c(mb);
-        out[8] = k_to_c(ib);
-        out[9] = k_to_c(mi);
-        out[10] = k_to_c(ii);
-        out[11] = margin;
-        out[12] = mq;
-        out[13] = iq;
+        out[4] = rejected * 1e-3;
+        out[margin_at] = margin;
     }
 }

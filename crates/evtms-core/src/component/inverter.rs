@@ -1,0 +1,169 @@
+//! `inverter`: the inverter of a wheel station — a mini-channel cold plate (fitted pressure
+//! drop, conductance from the channel geometry and the module's series resistance) and the
+//! paper's three masses, heated by the inverter losses of its station.
+
+use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
+use super::registry::{TableCache, cached};
+use super::three_mass::{
+    Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
+};
+use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::ThermalView;
+use crate::fluid::Air;
+use crate::powertrain::WHEEL_NAMES;
+use crate::thermal::models::{ColdPlate, SurfaceConvection};
+use crate::thermal::tables::{CoolantUa, SurfaceTable};
+use std::sync::{Arc, LazyLock};
+
+/// The type.
+pub struct InverterType;
+
+/// Parameters of a mini-channel cold plate, under `prefix` (`cold_plate.`, `plate.`).
+macro_rules! plate_params {
+    ($p:literal) => {
+        [
+            ParamSpec::number(concat!($p, "channels"), ParamKind::positive(Unit::SI), "parallel channels"),
+            ParamSpec::number(concat!($p, "channel_width_mm"), ParamKind::positive(Unit::MM), "channel width"),
+            ParamSpec::number(concat!($p, "channel_height_mm"), ParamKind::positive(Unit::MM), "channel (fin) height"),
+            ParamSpec::number(concat!($p, "length_mm"), ParamKind::positive(Unit::MM), "channel length"),
+            ParamSpec::number(concat!($p, "fin_thickness_mm"), ParamKind::positive(Unit::MM), "wall between channels"),
+            ParamSpec::number(
+                concat!($p, "plate_conductivity_w_per_mk"),
+                ParamKind::positive(Unit::SI),
+                "plate conductivity",
+            ),
+            ParamSpec::number(
+                concat!($p, "series_resistance_k_per_w"),
+                ParamKind::non_negative(Unit::SI),
+                "body-to-plate resistance (dies, baseplate, interface, spreading)",
+            ),
+        ]
+    };
+}
+pub(crate) use plate_params;
+
+/// Reads a cold plate's parameters under `prefix`.
+pub fn read_plate(p: &ParamSet, prefix: &str) -> Result<ColdPlate, ParamError> {
+    let n = |k: &str| p.num(&format!("{prefix}{k}"));
+    Ok(ColdPlate {
+        channels: n("channels")?,
+        width: n("channel_width_mm")?,
+        height: n("channel_height_mm")?,
+        length: n("length_mm")?,
+        fin_thickness: n("fin_thickness_mm")?,
+        k_plate: n("plate_conductivity_w_per_mk")?,
+        series_resistance: n("series_resistance_k_per_w")?,
+    })
+}
+
+static LIBRARY: LazyLock<Vec<ParamSpec>> =
+    LazyLock::new(|| [&FITTED_PARAMS[..], &THREE_MASS_PARAMS[..], &plate_params!("cold_plate.")[..]].concat());
+
+const ELEMENT: [ParamSpec; 1] = [ParamSpec::required("wheel", ParamKind::Choice(&WHEEL_NAMES), "wheel station")];
+
+impl ComponentType for InverterType {
+    fn name(&self) -> &'static str {
+        "inverter"
+    }
+    fn summary(&self) -> &'static str {
+        "inverter: cold plate and three masses, heated by its station's inverter losses"
+    }
+    fn entries(&self) -> Entries {
+        Entries::Single
+    }
+    fn library_params(&self) -> &'static [ParamSpec] {
+        &LIBRARY
+    }
+    fn element_params(&self) -> &'static [ParamSpec] {
+        &ELEMENT
+    }
+    fn check_entry(&self, entry: &ParamSet) -> Result<(), ParamError> {
+        Fitted::check(entry)
+    }
+    fn build(&self, p: &ParamSet, el: &ParamSet, _: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
+        let tm = ThreeMassData::read(p)?;
+        let wheel = wheel_of(el)?;
+        Ok(Box::new(Inverter {
+            fitted: Fitted::read(p)?,
+            wheel,
+            part: ThreeMassPart {
+                exchange: PlateExchange { plate: read_plate(p, "cold_plate.")?, data: tm, tables: None },
+                k_heat_fluid: tm.k_heat_fluid,
+                body_capacity: tm.body_capacity,
+                air_volume: tm.air_volume,
+                max_inlet_temp: tm.max_inlet_temp,
+                heat: HeatSource::DriveInverter(wheel),
+                group: (1, "inverter"),
+                station: Some(wheel),
+                rejects_heat: false,
+            },
+        }))
+    }
+}
+
+/// An inverter element.
+#[derive(Debug, Clone)]
+pub struct Inverter {
+    fitted: Fitted,
+    wheel: usize,
+    part: ThreeMassPart<PlateExchange>,
+}
+
+impl Component for Inverter {
+    fn type_name(&self) -> &'static str {
+        "inverter"
+    }
+    fn flow(&self, kf: f64) -> FlowSpec {
+        self.fitted.flow(kf)
+    }
+    fn min_flow(&self) -> f64 {
+        self.fitted.min_flow
+    }
+    fn set_min_flow(&mut self, q: f64) {
+        self.fitted.min_flow = q;
+    }
+    fn thermal(&self) -> Option<&dyn ThermalPart> {
+        Some(&self.part)
+    }
+    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
+        Some(&mut self.part)
+    }
+    fn label(&self) -> String {
+        format!("inverter {}", WHEEL_NAMES[self.wheel])
+    }
+    fn colors(&self) -> (&'static str, &'static str) {
+        ("#e5d4f5", "#7b3fb0")
+    }
+    fn clone_box(&self) -> Box<dyn Component> {
+        Box::new(self.clone())
+    }
+}
+
+/// The cold plate's conductance and the module's convection to the air.
+#[derive(Debug, Clone)]
+pub struct PlateExchange {
+    plate: ColdPlate,
+    data: ThreeMassData,
+    tables: Option<Arc<(CoolantUa, SurfaceTable)>>,
+}
+
+static TABLES: TableCache<(ColdPlate, SurfaceConvection, f64), (CoolantUa, SurfaceTable)> = TableCache::new();
+
+impl Exchange for PlateExchange {
+    fn prepare(&mut self, ambient: f64) {
+        let (pl, s) = (self.plate, self.data.surface);
+        self.tables =
+            Some(cached(&TABLES, (pl, s, ambient), || (CoolantUa::plate(&pl), SurfaceTable::new(&s, ambient))));
+    }
+    #[inline]
+    fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {
+        let t = self.tables.as_deref().expect("tables are sampled when the model is built");
+        let mu = v.viscosity.eval(v.fluid);
+        let u = v.inputs;
+        (
+            t.0.eval(v.coolant, mu, v.flow, v.fluid),
+            surface_ua(&t.1, u.vehicle_speed, v.own[0] - v.own[1]),
+            self.data.air_flow(Air.density(u.ambient), u.vehicle_speed),
+        )
+    }
+}

@@ -1,0 +1,154 @@
+//! `motor`: the in-wheel motor of a wheel station — a coil-type cooling jacket (fitted
+//! pressure drop, conductance from the channel geometry) and the paper's three masses, heated
+//! by the motor losses of its station.
+
+use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
+use super::three_mass::{
+    Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
+};
+use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::ThermalView;
+use super::registry::{TableCache, cached};
+use crate::fluid::Air;
+use crate::powertrain::WHEEL_NAMES;
+use crate::thermal::models::CoilJacket;
+use crate::thermal::tables::{CoolantUa, SurfaceTable};
+use std::sync::{Arc, LazyLock};
+
+/// The type.
+pub struct MotorType;
+
+static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
+    let jacket = [
+        ParamSpec::number("jacket.channel_width_mm", ParamKind::positive(Unit::MM), "channel width (axial)"),
+        ParamSpec::number("jacket.channel_height_mm", ParamKind::positive(Unit::MM), "channel height (rib height)"),
+        ParamSpec::number("jacket.turns", ParamKind::positive(Unit::SI), "number of turns"),
+        ParamSpec::number("jacket.coil_diameter_mm", ParamKind::positive(Unit::MM), "channel centre diameter"),
+        ParamSpec::number("jacket.rib_thickness_mm", ParamKind::positive(Unit::MM), "rib thickness between turns"),
+        ParamSpec::number(
+            "jacket.wall_conductivity_w_per_mk",
+            ParamKind::positive(Unit::SI),
+            "housing conductivity",
+        ),
+    ];
+    [&FITTED_PARAMS[..], &THREE_MASS_PARAMS[..], &jacket[..]].concat()
+});
+
+const ELEMENT: [ParamSpec; 1] = [ParamSpec::required("wheel", ParamKind::Choice(&WHEEL_NAMES), "wheel station")];
+
+impl ComponentType for MotorType {
+    fn name(&self) -> &'static str {
+        "motor"
+    }
+    fn summary(&self) -> &'static str {
+        "in-wheel motor: cooling jacket and three masses, heated by its station's motor losses"
+    }
+    fn entries(&self) -> Entries {
+        Entries::Single
+    }
+    fn library_params(&self) -> &'static [ParamSpec] {
+        &LIBRARY
+    }
+    fn element_params(&self) -> &'static [ParamSpec] {
+        &ELEMENT
+    }
+    fn check_entry(&self, entry: &ParamSet) -> Result<(), ParamError> {
+        Fitted::check(entry)
+    }
+    fn build(&self, p: &ParamSet, el: &ParamSet, _: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
+        let tm = ThreeMassData::read(p)?;
+        let jacket = CoilJacket {
+            width: p.num("jacket.channel_width_mm")?,
+            height: p.num("jacket.channel_height_mm")?,
+            turns: p.num("jacket.turns")?,
+            coil_diameter: p.num("jacket.coil_diameter_mm")?,
+            rib_thickness: p.num("jacket.rib_thickness_mm")?,
+            k_wall: p.num("jacket.wall_conductivity_w_per_mk")?,
+        };
+        let wheel = wheel_of(el)?;
+        Ok(Box::new(Motor {
+            fitted: Fitted::read(p)?,
+            wheel,
+            part: ThreeMassPart {
+                exchange: JacketExchange { jacket, data: tm, tables: None },
+                k_heat_fluid: tm.k_heat_fluid,
+                body_capacity: tm.body_capacity,
+                air_volume: tm.air_volume,
+                max_inlet_temp: tm.max_inlet_temp,
+                heat: HeatSource::DriveMotor(wheel),
+                group: (0, "motor"),
+                station: Some(wheel),
+                rejects_heat: false,
+            },
+        }))
+    }
+}
+
+/// A motor element.
+#[derive(Debug, Clone)]
+pub struct Motor {
+    fitted: Fitted,
+    wheel: usize,
+    part: ThreeMassPart<JacketExchange>,
+}
+
+impl Component for Motor {
+    fn type_name(&self) -> &'static str {
+        "motor"
+    }
+    fn flow(&self, kf: f64) -> FlowSpec {
+        self.fitted.flow(kf)
+    }
+    fn min_flow(&self) -> f64 {
+        self.fitted.min_flow
+    }
+    fn set_min_flow(&mut self, q: f64) {
+        self.fitted.min_flow = q;
+    }
+    fn thermal(&self) -> Option<&dyn ThermalPart> {
+        Some(&self.part)
+    }
+    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
+        Some(&mut self.part)
+    }
+    fn label(&self) -> String {
+        format!("motor {}", WHEEL_NAMES[self.wheel])
+    }
+    fn colors(&self) -> (&'static str, &'static str) {
+        ("#ffd9b3", "#e07000")
+    }
+    fn clone_box(&self) -> Box<dyn Component> {
+        Box::new(self.clone())
+    }
+}
+
+/// The jacket's conductance and the body's convection to the wheel-house air.
+#[derive(Debug, Clone)]
+pub struct JacketExchange {
+    jacket: CoilJacket,
+    data: ThreeMassData,
+    tables: Option<Arc<(CoolantUa, SurfaceTable)>>,
+}
+
+impl Exchange for JacketExchange {
+    fn prepare(&mut self, ambient: f64) {
+        let (j, s) = (self.jacket, self.data.surface);
+        self.tables = Some(cached(&MOTOR_TABLES, (j, s, ambient), || {
+            (CoolantUa::jacket(&j), SurfaceTable::new(&s, ambient))
+        }));
+    }
+    #[inline]
+    fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {
+        let t = self.tables.as_deref().expect("tables are sampled when the model is built");
+        let mu = v.viscosity.eval(v.fluid);
+        let u = v.inputs;
+        (
+            t.0.eval(v.coolant, mu, v.flow, v.fluid),
+            surface_ua(&t.1, u.vehicle_speed, v.own[0] - v.own[1]),
+            self.data.air_flow(Air.density(u.ambient), u.vehicle_speed),
+        )
+    }
+}
+
+type MotorKey = (CoilJacket, crate::thermal::models::SurfaceConvection, f64);
+static MOTOR_TABLES: TableCache<MotorKey, (CoolantUa, SurfaceTable)> = TableCache::new();

@@ -1,0 +1,195 @@
+//! `radiator`: the tube-fin cross-flow radiator — fitted pressure drop of tubes and tanks,
+//! coolant-side conductance of the flat tubes and air-side conductance of the louvered fins
+//! from the core geometry, and the paper's three masses; its air stream is the heat the
+//! circuit rejects.
+
+use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
+use super::registry::{TableCache, cached};
+use super::three_mass::{Exchange, FITTED_PARAMS, Fitted, ThreeMassPart};
+use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::ThermalView;
+use crate::fluid::Air;
+use crate::interp::Grid2;
+use crate::thermal::models::{RadiatorCore, RadiatorGeometry};
+use crate::thermal::tables::{CoolantUa, radiator_air_table};
+use std::sync::{Arc, LazyLock};
+
+/// The type.
+pub struct RadiatorType;
+
+static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
+    let mm = |k, d| ParamSpec::number(k, ParamKind::positive(Unit::MM), d);
+    let own = [
+        ParamSpec::number(
+            "thermal.body_heat_capacity_kj_per_k",
+            ParamKind::positive(Unit::KJ_PER_K),
+            "heat capacity of tubes, fins and tanks",
+        ),
+        mm("core.width_mm", "core width (tube length)"),
+        mm("core.height_mm", "core height"),
+        mm("core.depth_mm", "core depth (air flow length)"),
+        ParamSpec::number("core.tubes", ParamKind::positive(Unit::SI), "flat tubes"),
+        mm("core.tube_pitch_mm", "tube pitch"),
+        mm("core.tube_thickness_mm", "outer tube thickness"),
+        mm("core.tube_wall_mm", "tube wall"),
+        mm("core.fin_pitch_mm", "fin pitch"),
+        mm("core.fin_thickness_mm", "fin thickness"),
+        mm("core.louver_pitch_mm", "louver pitch"),
+        mm("core.louver_length_mm", "louver length"),
+        ParamSpec::number("core.louver_angle_deg", ParamKind::positive(Unit::SI), "louver angle"),
+        ParamSpec::number("core.fin_conductivity_w_per_mk", ParamKind::positive(Unit::SI), "fin conductivity"),
+        ParamSpec::number("core.ram_air_ratio", ParamKind::non_negative(Unit::SI), "face velocity over vehicle speed"),
+        ParamSpec::number(
+            "core.natural_face_velocity_m_per_s",
+            ParamKind::positive(Unit::SI),
+            "face velocity at standstill, fan off",
+        ),
+        ParamSpec::number(
+            "core.fan_face_velocity_m_per_s",
+            ParamKind::non_negative(Unit::SI),
+            "face velocity the fan adds at full command",
+        ),
+    ];
+    [&FITTED_PARAMS[..], &own[..]].concat()
+});
+
+fn read_core(p: &ParamSet) -> Result<RadiatorCore, ParamError> {
+    let n = |k: &str| p.num(&format!("core.{k}"));
+    Ok(RadiatorCore {
+        width: n("width_mm")?,
+        height: n("height_mm")?,
+        depth: n("depth_mm")?,
+        tubes: n("tubes")?,
+        tube_pitch: n("tube_pitch_mm")?,
+        tube_thickness: n("tube_thickness_mm")?,
+        tube_wall: n("tube_wall_mm")?,
+        fin_pitch: n("fin_pitch_mm")?,
+        fin_thickness: n("fin_thickness_mm")?,
+        louver_pitch: n("louver_pitch_mm")?,
+        louver_length: n("louver_length_mm")?,
+        louver_angle_deg: n("louver_angle_deg")?,
+        k_fin: n("fin_conductivity_w_per_mk")?,
+        ram_air_ratio: n("ram_air_ratio")?,
+        natural_face_velocity: n("natural_face_velocity_m_per_s")?,
+        fan_face_velocity: n("fan_face_velocity_m_per_s")?,
+    })
+}
+
+impl ComponentType for RadiatorType {
+    fn name(&self) -> &'static str {
+        "radiator"
+    }
+    fn summary(&self) -> &'static str {
+        "tube-fin cross-flow radiator: flat tubes, louvered fins, three masses; rejects heat to its air stream"
+    }
+    fn entries(&self) -> Entries {
+        Entries::Single
+    }
+    fn library_params(&self) -> &'static [ParamSpec] {
+        &LIBRARY
+    }
+    fn element_params(&self) -> &'static [ParamSpec] {
+        &[]
+    }
+    fn check_entry(&self, p: &ParamSet) -> Result<(), ParamError> {
+        Fitted::check(p)?;
+        let core = read_core(p)?;
+        let bad = |key: &str, why: &str| {
+            let k = format!("core.{key}");
+            ParamError::new(&k, format!("= {}: {why}", p.file_value(&k).unwrap_or(f64::NAN)))
+        };
+        if core.tube_thickness <= 2.0 * core.tube_wall
+            || core.tube_pitch <= core.tube_thickness
+            || core.fin_pitch <= core.fin_thickness
+        {
+            return Err(bad("tube_thickness_mm", "core geometry is inconsistent (tube walls, pitches)"));
+        }
+        if core.tubes * core.tube_pitch > core.height * 1.05 {
+            return Err(bad("tubes", "tubes × tube pitch exceed the core height"));
+        }
+        Ok(())
+    }
+    fn build(&self, p: &ParamSet, _: &ParamSet, _: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
+        let core = read_core(p)?;
+        let geom = core.geometry();
+        Ok(Box::new(Radiator {
+            fitted: Fitted::read(p)?,
+            part: ThreeMassPart {
+                exchange: CoreExchange { core, geom, tables: None },
+                k_heat_fluid: 0.0,
+                body_capacity: p.num("thermal.body_heat_capacity_kj_per_k")?,
+                air_volume: geom.air_volume,
+                max_inlet_temp: f64::INFINITY,
+                heat: HeatSource::None,
+                group: (2, "radiator"),
+                station: None,
+                rejects_heat: true,
+            },
+        }))
+    }
+}
+
+/// A radiator element.
+#[derive(Debug, Clone)]
+pub struct Radiator {
+    fitted: Fitted,
+    part: ThreeMassPart<CoreExchange>,
+}
+
+impl Component for Radiator {
+    fn type_name(&self) -> &'static str {
+        "radiator"
+    }
+    fn flow(&self, kf: f64) -> FlowSpec {
+        self.fitted.flow(kf)
+    }
+    fn min_flow(&self) -> f64 {
+        self.fitted.min_flow
+    }
+    fn thermal(&self) -> Option<&dyn ThermalPart> {
+        Some(&self.part)
+    }
+    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
+        Some(&mut self.part)
+    }
+    fn label(&self) -> String {
+        "radiator".into()
+    }
+    fn colors(&self) -> (&'static str, &'static str) {
+        ("#cfe6ff", "#1f77b4")
+    }
+    fn clone_box(&self) -> Box<dyn Component> {
+        Box::new(self.clone())
+    }
+}
+
+/// Tube and fin conductances of the core, and its air stream.
+#[derive(Debug, Clone)]
+pub struct CoreExchange {
+    core: RadiatorCore,
+    geom: RadiatorGeometry,
+    tables: Option<Arc<(CoolantUa, Grid2)>>,
+}
+
+static TABLES: TableCache<RadiatorCore, (CoolantUa, Grid2)> = TableCache::new();
+
+impl Exchange for CoreExchange {
+    fn prepare(&mut self, _ambient: f64) {
+        let (core, geom) = (self.core, self.geom);
+        self.tables =
+            Some(cached(&TABLES, core, || (CoolantUa::radiator(&core, &geom), radiator_air_table(&core, &geom))));
+    }
+    #[inline]
+    fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {
+        let t = self.tables.as_deref().expect("tables are sampled when the model is built");
+        let mu = v.viscosity.eval(v.fluid);
+        let u = v.inputs;
+        let v_face = self.core.face_velocity(u.vehicle_speed, u.fan);
+        (
+            t.0.eval(v.coolant, mu, v.flow, v.fluid),
+            t.1.eval(v_face, v.own[1]),
+            // the air enters at ambient
+            Air.density(u.ambient) * v_face * self.geom.a_face,
+        )
+    }
+}

@@ -1,0 +1,300 @@
+//! What the paper's three-mass components (motor, inverter, radiator) share: the fitted
+//! hydraulic curve of their ducts, the three-mass equations ([`ThreeMassPart`]) and their
+//! parameters. Each type supplies only its conductances ([`Exchange`]).
+
+use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
+use super::{
+    FlowSpec, HeatSource, HydraulicElement, Local, LocalPattern, ParamError, PartFlows, PartObservation, ThermalPart,
+    ThermalView,
+};
+use crate::fluid::Coolant;
+use crate::hydraulic::PolyResistance;
+use crate::thermal::models::SurfaceConvection;
+use crate::thermal::three_mass::ThreeMass;
+use crate::units::k_to_c;
+
+/// Parameters of a component whose ducts follow a fitted curve Δp = kp1 Q|Q| + kp2 Q.
+pub const FITTED_PARAMS: [ParamSpec; 7] = [
+    ParamSpec::number(
+        "kp1_kpa_per_lpm2",
+        ParamKind::non_negative(Unit::KPA_PER_LPM2),
+        "quadratic coefficient of the pressure drop, Q in l/min",
+    ),
+    ParamSpec::number(
+        "kp2_kpa_per_lpm",
+        ParamKind::non_negative(Unit::KPA_PER_LPM),
+        "linear (viscous) coefficient of the pressure drop, Q in l/min",
+    ),
+    ParamSpec::optional(
+        "reference_temp_c",
+        ParamKind::between(Unit::CELSIUS, -40.0, 130.0),
+        "temperature of the fit: kp2 scales with μ(T)/μ(T_ref) (absent: no scaling)",
+    ),
+    ParamSpec::number("volume_l", ParamKind::positive(Unit::LITRE), "coolant volume of the ducts"),
+    ParamSpec::number("flow_length_m", ParamKind::positive(Unit::SI), "length of the flow path (inertance)"),
+    ParamSpec::number("flow_area_mm2", ParamKind::positive(Unit::MM2), "flow area (inertance)"),
+    ParamSpec::number_or(
+        "min_flow_lpm",
+        ParamKind::non_negative(Unit::LPM),
+        0.0,
+        "minimum coolant flow the manufacturer requires (0: none)",
+    ),
+];
+
+/// Parameters of the three-mass data of motors and inverters, under `thermal.`.
+pub const THREE_MASS_PARAMS: [ParamSpec; 9] = [
+    ParamSpec::number(
+        "thermal.body_heat_capacity_kj_per_k",
+        ParamKind::positive(Unit::KJ_PER_K),
+        "heat capacity of the body",
+    ),
+    ParamSpec::number("thermal.k_heat_fluid", ParamKind::FRACTION, "share of the losses released in the coolant"),
+    ParamSpec::number("thermal.air_volume_l", ParamKind::positive(Unit::LITRE), "air mass around the component"),
+    ParamSpec::number("thermal.surface_area_m2", ParamKind::positive(Unit::SI), "body surface exposed to the air"),
+    ParamSpec::number("thermal.surface_length_m", ParamKind::positive(Unit::SI), "length of that surface along the flow"),
+    ParamSpec::number("thermal.air_speed_factor", ParamKind::non_negative(Unit::SI), "local air speed over vehicle speed"),
+    ParamSpec::number(
+        "thermal.air_flow_area_m2",
+        ParamKind::positive(Unit::SI),
+        "cross-section of the air stream renewing the air mass",
+    ),
+    ParamSpec::number(
+        "thermal.natural_air_speed_m_per_s",
+        ParamKind::positive(Unit::SI),
+        "air speed through that cross-section at standstill",
+    ),
+    ParamSpec::number(
+        "thermal.max_inlet_temp_c",
+        ParamKind::between(Unit::CELSIUS, -40.0, 130.0),
+        "largest coolant inlet temperature before derating",
+    ),
+];
+
+/// The fitted curve, volume and inertance of an entry.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fitted {
+    /// the curve
+    pub resistance: PolyResistance,
+    /// coolant volume \[m³\]
+    pub volume: f64,
+    /// geometric inertance L/A \[1/m\]
+    pub inertance: f64,
+    /// minimum flow (0: none) \[m³/s\]
+    pub min_flow: f64,
+}
+
+impl Fitted {
+    /// Reads the [`FITTED_PARAMS`] of an entry.
+    pub fn read(p: &ParamSet) -> Result<Self, ParamError> {
+        let (kp1, kp2) = (p.num("kp1_kpa_per_lpm2")?, p.num("kp2_kpa_per_lpm")?);
+        let mu_ref = p.num_opt("reference_temp_c").map(|t| Coolant.viscosity(t));
+        Ok(Self {
+            resistance: PolyResistance { kp1, kp2, mu_ref },
+            volume: p.num("volume_l")?,
+            inertance: p.num("flow_length_m")? / p.num("flow_area_mm2")?,
+            min_flow: p.num("min_flow_lpm")?,
+        })
+    }
+    /// The curve may not be flat: kp1 and kp2 cannot both be zero.
+    pub fn check(p: &ParamSet) -> Result<(), ParamError> {
+        if p.num("kp1_kpa_per_lpm2")? + p.num("kp2_kpa_per_lpm")? <= 0.0 {
+            return Err(ParamError::new("kp1_kpa_per_lpm2", "= 0: kp1 and kp2 cannot both be zero"));
+        }
+        Ok(())
+    }
+    /// Its contribution to the branch.
+    pub fn flow(&self, kf: f64) -> FlowSpec {
+        FlowSpec {
+            element: HydraulicElement::Resistance(self.resistance),
+            volume: self.volume,
+            inertance: self.inertance,
+            compliance: self.volume / kf,
+        }
+    }
+}
+
+/// The three-mass data of a motor or an inverter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThreeMassData {
+    /// heat capacity of the body \[J/K\]
+    pub body_capacity: f64,
+    /// volume of the air mass around the component \[m³\]
+    pub air_volume: f64,
+    /// share of the heat power generated in the fluid, k_heat,fluid \[-\]
+    pub k_heat_fluid: f64,
+    /// body-to-air convection
+    pub surface: SurfaceConvection,
+    /// cross-section of the air stream that renews the air mass \[m²\]
+    pub air_flow_area: f64,
+    /// air speed through that cross-section at standstill \[m/s\]
+    pub natural_air_speed: f64,
+    /// largest coolant inlet temperature before derating \[K\]
+    pub max_inlet_temp: f64,
+}
+
+impl ThreeMassData {
+    /// Reads the [`THREE_MASS_PARAMS`] of an entry.
+    pub fn read(p: &ParamSet) -> Result<Self, ParamError> {
+        Ok(Self {
+            body_capacity: p.num("thermal.body_heat_capacity_kj_per_k")?,
+            air_volume: p.num("thermal.air_volume_l")?,
+            k_heat_fluid: p.num("thermal.k_heat_fluid")?,
+            surface: SurfaceConvection {
+                area: p.num("thermal.surface_area_m2")?,
+                length: p.num("thermal.surface_length_m")?,
+                speed_factor: p.num("thermal.air_speed_factor")?,
+            },
+            air_flow_area: p.num("thermal.air_flow_area_m2")?,
+            natural_air_speed: p.num("thermal.natural_air_speed_m_per_s")?,
+            max_inlet_temp: p.num("thermal.max_inlet_temp_c")?,
+        })
+    }
+
+    /// Mass flow of the air renewing the air mass at vehicle speed `v` and ambient air
+    /// density `rho_a` \[kg/s\].
+    #[inline]
+    pub fn air_flow(&self, rho_a: f64, v: f64) -> f64 {
+        rho_a * self.air_flow_area * (self.surface.speed_factor * v.abs() + self.natural_air_speed)
+    }
+}
+
+/// The conductances of a three-mass component: what distinguishes one type from another.
+pub trait Exchange: Send + Sync + std::fmt::Debug + Clone + 'static {
+    /// Samples the tables for ambient `ambient` \[K\].
+    fn prepare(&mut self, ambient: f64);
+    /// (fluid–body conductance \[W/K\], body–air conductance \[W/K\], mass flow of the air
+    /// renewing the air mass \[kg/s\]) at one instant.
+    fn exchange(&self, v: &ThermalView) -> (f64, f64, f64);
+}
+
+/// The paper's three-mass component: coolant cell, body and air, with the heat split between
+/// coolant and body (`ThreeMass` in `thermal::three_mass` holds the equations).
+#[derive(Debug, Clone)]
+pub struct ThreeMassPart<E> {
+    /// the type's conductances
+    pub exchange: E,
+    /// k_heat,fluid \[-\]
+    pub k_heat_fluid: f64,
+    /// body heat capacity \[J/K\]
+    pub body_capacity: f64,
+    /// air mass volume \[m³\]
+    pub air_volume: f64,
+    /// derating limit of the coolant inlet (∞: none) \[K\]
+    pub max_inlet_temp: f64,
+    /// heat source
+    pub heat: HeatSource,
+    /// report group and its place
+    pub group: (u8, &'static str),
+    /// wheel station it derates
+    pub station: Option<usize>,
+    /// its air stream is the radiator's (heat rejected, not lost)
+    pub rejects_heat: bool,
+}
+
+/// Output columns of a three-mass component.
+pub const THREE_MASS_OUTPUTS: [&str; 6] =
+    ["inlet_c", "fluid_c", "body_c", "air_c", "ua_fluid_body_w_per_k", "ua_body_air_w_per_k"];
+
+impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
+    fn states(&self) -> &'static [&'static str] {
+        &["body", "air"]
+    }
+    fn heat_source(&self) -> HeatSource {
+        self.heat
+    }
+    fn group(&self) -> (u8, &str) {
+        self.group
+    }
+    fn station(&self) -> Option<usize> {
+        self.station
+    }
+    fn max_inlet_temp(&self) -> f64 {
+        self.max_inlet_temp
+    }
+    fn set_max_inlet_temp(&mut self, t: f64) {
+        self.max_inlet_temp = t;
+    }
+    fn rejects_heat(&self) -> bool {
+        self.rejects_heat
+    }
+    fn prepare(&mut self, ambient: f64) {
+        self.exchange.prepare(ambient);
+    }
+    fn pattern(&self, p: &mut LocalPattern) {
+        let (f, b, a) = (Local::Fluid, Local::Own(0), Local::Own(1));
+        p.add(f, b);
+        p.add(b, f);
+        p.add(b, a);
+        p.add(f, Local::Flow);
+        p.add(b, Local::Flow);
+        p.add(a, b);
+        for row in [f, b, a] {
+            p.add(row, Local::Inputs);
+        }
+        p.air_out.push(a);
+    }
+    #[inline]
+    fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
+        let (ua_fb, ua_ba, air_flow) = self.exchange.exchange(v);
+        let tm = ThreeMass {
+            k_heat_fluid: self.k_heat_fluid,
+            ua_fluid_body: ua_fb,
+            ua_body_air: ua_ba,
+            air_capacity_flow: v.air_cp * air_flow,
+        };
+        let h = tm.heat_flows(v.fluid, v.own[0], v.own[1], heat, v.inputs.ambient);
+        dx[0] = h.body / self.body_capacity;
+        dx[1] = h.air / (self.air_volume * v.air_volumetric_capacity);
+        PartFlows { fluid: h.fluid, air_out: h.air_out }
+    }
+    fn heat_rate(&self, dp: f64, ft: &mut [f64]) -> f64 {
+        ft[0] = (1.0 - self.k_heat_fluid) * dp / self.body_capacity;
+        ft[1] = 0.0;
+        self.k_heat_fluid * dp
+    }
+    fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64) {
+        *e += self.body_capacity * (own[0] - own0[0]);
+        *e += self.air_volume * crate::tms::TmsModel::air_volumetric_capacity() * (own[1] - own0[1]);
+    }
+    fn outputs(&self) -> &'static [&'static str] {
+        &THREE_MASS_OUTPUTS
+    }
+    fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
+        let (ua_fb, ua_ba, air_flow) = self.exchange.exchange(v);
+        let (tb, ta) = (v.own[0], v.own[1]);
+        out[0] = k_to_c(v.inlet);
+        out[1] = k_to_c(v.fluid);
+        out[2] = k_to_c(tb);
+        out[3] = k_to_c(ta);
+        out[4] = ua_fb;
+        out[5] = ua_ba;
+        PartObservation { body: tb, inlet: v.inlet, air_out: v.air_cp * air_flow * (ta - v.inputs.ambient) }
+    }
+    fn conductances(&self, v: &ThermalView) -> (f64, f64) {
+        let (ua_fb, ua_ba, _) = self.exchange.exchange(v);
+        (ua_fb, ua_ba)
+    }
+    fn clone_box(&self) -> Box<dyn ThermalPart> {
+        Box::new(self.clone())
+    }
+}
+
+/// Body-to-air conductance from a surface table's heat flow at ΔT = `dt` (at ΔT → 0 the limit
+/// of the table's first cells) \[W/K\].
+#[inline]
+pub fn surface_ua(s: &crate::thermal::tables::SurfaceTable, speed: f64, dt: f64) -> f64 {
+    let d = if dt.abs() < 1e-3 { 1e-3 } else { dt };
+    s.heat(speed, d) / d
+}
+
+/// Wheel station names a `wheel` key may take.
+pub const WHEELS: &[&str] = &crate::powertrain::WHEEL_NAMES;
+
+/// The wheel station of an element's `wheel` key.
+pub fn wheel_of(p: &ParamSet) -> Result<usize, ParamError> {
+    let w = p.text("wheel").ok_or_else(|| ParamError::new("wheel", "is required"))?;
+    WHEELS
+        .iter()
+        .position(|x| *x == w)
+        .ok_or_else(|| ParamError::new("wheel", format!("`{w}` is not one of FL, FR, RL, RR")))
+}
