@@ -22,8 +22,8 @@ fn do_step(c: &mut Criterion) {
     let layout = load_layout("B3", None).unwrap().layout;
     let (mut m, x0) = build_with(&layout, None, Source::Held, 0.0, &RunConditions::default());
     let mut u = TmsInputs::idle(c_to_k(45.0));
-    u.motor_heat.copy_from_slice(&HEAT[..4]);
-    u.inverter_heat.copy_from_slice(&HEAT[4..]);
+    // heat inputs 0…3: the motors, 4…7: the inverters (the paper's layouts)
+    u.heat[..8].copy_from_slice(&HEAT);
     u.vehicle_speed = 15.0;
     m.set_inputs(u);
     let opts = FixedOptions { with_ft: false, ..FixedOptions::default() };

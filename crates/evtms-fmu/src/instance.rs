@@ -320,9 +320,7 @@ impl Instance {
             Role::Input(_, InputKind::Ambient) | Role::Parameter(_, ParamKind::Ambient | ParamKind::InitialTemp) => {
                 Some((-40.0, 90.0, "must lie in -40…90 °C"))
             }
-            Role::Input(_, InputKind::Heat(_)) => {
-                Some((0.0, 1e6, "must lie in 0…1e6 W"))
-            }
+            Role::Input(_, InputKind::Heat(_)) => Some((0.0, 1e6, "must lie in 0…1e6 W")),
             Role::Input(_, InputKind::Speed | InputKind::SpeedSetpoint) => {
                 Some((-400.0, 400.0, "must lie in -400…400 km/h"))
             }

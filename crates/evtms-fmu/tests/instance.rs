@@ -29,7 +29,7 @@ fn wltc_inputs(secs: f64) -> InputTable {
     let cond = RunConditions { sample_hz: 10.0, ..RunConditions::default() };
     let mut csv = MemorySink::default();
     {
-        let mut sel = Select::new(evtms_io::tms_inputs::columns(), &mut csv);
+        let mut sel = Select::new(evtms_io::tms_inputs::columns(&evtms_io::tms_inputs::paper_heat_inputs()), &mut csv);
         run(&layout, &VehicleConfig::builtin(), &cycle, &cond, &mut sel).unwrap();
     }
     let mut text = csv.columns.join(",") + "\n";
@@ -37,7 +37,7 @@ fn wltc_inputs(secs: f64) -> InputTable {
         text += &r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",");
         text += "\n";
     }
-    parse_tms_inputs("wltc", &text, 45.0).unwrap()
+    parse_tms_inputs("wltc", &text, 45.0, &evtms_io::tms_inputs::paper_heat_inputs()).unwrap()
 }
 
 #[test]
@@ -67,9 +67,8 @@ fn tms_fmu_agrees_with_evtms_run_on_the_same_inputs() {
             k += 1;
         }
         let u = &table.rows[k];
-        for w in 0..4 {
-            inst.set_real(heat_vr[w], u.motor_heat[w]).unwrap();
-            inst.set_real(heat_vr[4 + w], u.inverter_heat[w]).unwrap();
+        for (k, &h) in heat_vr.iter().enumerate() {
+            inst.set_real(h, u.heat[k]).unwrap();
         }
         inst.set_real(speed, u.vehicle_speed * 3.6).unwrap();
         inst.do_step(t, hc).unwrap();

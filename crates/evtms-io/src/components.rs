@@ -66,10 +66,9 @@ pub fn parse_components(
         let registry = lib.registry.clone();
         let Some(ty) = registry.by_section(section) else {
             let known: Vec<&str> = registry.types().map(|t| t.section()).collect();
-            return Err(cx.at_section(
-                section,
-                format!("unknown section [{section}] (component types: {})", known.join(", ")),
-            ));
+            return Err(
+                cx.at_section(section, format!("unknown section [{section}] (component types: {})", known.join(", ")))
+            );
         };
         let Value::Table(table) = value else {
             return Err(cx.at_section(section, format!("`{section}` must be a section [{section}]")));

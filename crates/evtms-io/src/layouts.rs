@@ -246,7 +246,10 @@ fn parse_layout_with(
                     continue;
                 }
                 let Some(spec) = specs.iter().find(|s| s.key == key) else {
-                    return Err(at(span.clone(), format!("element `{n}`: key `{key}` does not apply to kind `{kind}`")));
+                    return Err(at(
+                        span.clone(),
+                        format!("element `{n}`: key `{key}` does not apply to kind `{kind}`"),
+                    ));
                 };
                 read_value(&mut params, spec, v, base).map_err(|e| at(span.clone(), element_msg(&n, &kind, &e)))?;
             }
@@ -292,5 +295,5 @@ fn parse_layout_with(
 }
 
 fn element_msg(name: &str, kind: &str, e: &ParamError) -> String {
-    format!("element `{name}` (kind `{kind}`): `{}` {}", e.key, e.message)
+    format!("element `{name}` (kind `{kind}`): {} {}", e.key, e.message)
 }

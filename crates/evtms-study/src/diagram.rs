@@ -18,8 +18,7 @@ pub fn layout_text(layout: &Layout) -> String {
     for (bi, b) in layout.branches.iter().enumerate() {
         let min = layout.branch_min_flow(bi);
         let req = if min > 0.0 { format!("  [≥ {:.0} l/min]", m3s_to_lpm(min)) } else { String::new() };
-        let chain: Vec<String> =
-            b.elements.iter().map(|e| format!("[{}: {}]", e.name, e.component.label())).collect();
+        let chain: Vec<String> = b.elements.iter().map(|e| format!("[{}: {}]", e.name, e.component.label())).collect();
         let _ = writeln!(
             s,
             "  {}{}:\n    {} → {} → {}",

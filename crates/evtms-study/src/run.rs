@@ -377,7 +377,8 @@ pub fn summarize(
         let heated = tms.heated_groups.contains(&g);
         let min_required = evtms_core::units::m3s_to_lpm(applied.group_min_flow(name));
         let flow_min_lpm = if heated { ext.min_of(&format!("{name}_flow_min_lpm")) } else { f64::NAN };
-        if heated && min_required > 0.0 && !(flow_min_lpm >= 0.99 * min_required) {
+        let kept = flow_min_lpm >= 0.99 * min_required;
+        if heated && min_required > 0.0 && !kept {
             feasible = false;
         }
         groups.insert(

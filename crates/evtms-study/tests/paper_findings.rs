@@ -57,8 +57,8 @@ fn feasible(cycle: &str) -> Vec<&'static Run> {
 
 /// Minimum flows of the component library \[l/min\]: (motor, inverter).
 fn library_min_flows() -> (f64, f64) {
-    let lib = load_layout("A2", None).unwrap().layout.library;
-    (m3s_to_lpm(lib.motor.min_flow), m3s_to_lpm(lib.inverter.min_flow))
+    let l = load_layout("A2", None).unwrap().layout;
+    (m3s_to_lpm(l.group_min_flow("motor")), m3s_to_lpm(l.group_min_flow("inverter")))
 }
 
 #[test]

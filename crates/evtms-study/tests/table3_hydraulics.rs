@@ -77,7 +77,9 @@ fn an_inverter_in_parallel_with_a_motor_takes_about_three_times_its_minimum() {
     let inv = s.components.iter().find(|c| c.name == "inverter_FL").unwrap();
     let lib = evtms_io::components::load_components(None).unwrap();
     let q = evtms_core::units::lpm_to_m3s(8.0);
-    let (rm, ri) = (lib.motor.resistance.pressure_loss(q, 1e-3), lib.inverter.resistance.pressure_loss(q, 1e-3));
+    let curve =
+        |kind: &str| evtms_core::component::three_mass::Fitted::read(lib.entry(kind, "").unwrap()).unwrap().resistance;
+    let (rm, ri) = (curve("motor").pressure_loss(q, 1e-3), curve("inverter").pressure_loss(q, 1e-3));
     assert!(rm > 2.0 * ri, "motor {rm} Pa vs inverter {ri} Pa at 8 l/min");
     assert!(motor.dp_kpa > 0.0 && inv.dp_kpa > 0.0);
 }

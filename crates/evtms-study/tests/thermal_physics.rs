@@ -3,11 +3,11 @@
 //! at zero and at reversed branch flow, at rest and heated by its pumps only, and the energy
 //! balance of every built-in layout over both cycles.
 
-use evtms_core::fluid::{Air, Coolant};
+use evtms_core::fluid::Coolant;
 use evtms_core::system::{OdeSystem, Pattern, StateInfo, StateKind};
 use evtms_core::thermal::three_mass::ThreeMass;
 use evtms_core::tms::coupled::{CoupledModel, Source};
-use evtms_core::tms::{CompKind, TmsInputs, TmsModel, integral};
+use evtms_core::tms::{TmsInputs, TmsModel, integral};
 use evtms_core::units::c_to_k;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::{builtin_layout_names, load_layout};
@@ -298,18 +298,15 @@ fn stored_heat_of(tms: &TmsModel, i: usize, t: f64, t0: f64) -> f64 {
     } else if i >= n0 && i < k0 {
         tms.node_mass[i - n0] * (cool.enthalpy(t) - cool.enthalpy(t0))
     } else {
-        let c = (i - k0) / 2;
-        let (cb, va) = match tms.comps[c].kind {
-            CompKind::Motor(_) => (tms.motor.three_mass.body_capacity, tms.motor.three_mass.air_volume),
-            CompKind::Inverter(_) => (tms.inverter.three_mass.body_capacity, tms.inverter.three_mass.air_volume),
-            CompKind::Radiator => (tms.radiator.body_capacity, tms.rad_geom.air_volume),
-        };
-        if (i - k0).is_multiple_of(2) {
-            cb * (t - t0)
-        } else {
-            let tm = 0.5 * (t + t0);
-            va * Air.density(tm) * Air.cp(tm) * (t - t0)
-        }
+        // a component's own state: its part counts it
+        let c = tms.comps.iter().position(|cp| (cp.state..cp.state + cp.n_states).contains(&(i - k0))).unwrap();
+        let cp = &tms.comps[c];
+        let own0 = vec![t0; cp.n_states];
+        let mut own = own0.clone();
+        own[i - k0 - cp.state] = t;
+        let mut e = 0.0;
+        tms.parts[c].stored_heat(&own, &own0, &mut e);
+        e
     }
 }
 
@@ -381,7 +378,11 @@ const T_HELD: f64 = 600.0;
 
 /// Motor and inverter heat of a hard acceleration, held.
 fn heated(ambient: f64) -> TmsInputs {
-    TmsInputs { motor_heat: [3000.0; 4], inverter_heat: [400.0; 4], vehicle_speed: 15.0, ..TmsInputs::idle(ambient) }
+    // the paper's layouts: heat inputs 0…3 are the motors, 4…7 the inverters
+    let mut u = TmsInputs { vehicle_speed: 15.0, ..TmsInputs::idle(ambient) };
+    u.heat[..4].fill(3000.0);
+    u.heat[4..8].fill(400.0);
+    u
 }
 
 /// The physical bounds every held run with non-negative heat sources, started at ambient,
@@ -414,16 +415,12 @@ fn zero_flow_keeps_temperatures_bounded_and_energy_conserved() {
         }
         assert_physical(layout, &m, &r, ambient);
         let tms = &m.tms;
-        let heated_cells: Vec<usize> =
-            tms.comps.iter().filter(|c| !matches!(c.kind, CompKind::Radiator)).map(|c| c.cell).collect();
+        let heated_cells: Vec<usize> = tms.comps.iter().filter(|c| c.heat.is_some()).map(|c| c.cell).collect();
         for (c, cp) in tms.comps.iter().enumerate() {
-            let p = match cp.kind {
-                CompKind::Motor(w) => m.tms.inputs.motor_heat[w],
-                CompKind::Inverter(w) => m.tms.inputs.inverter_heat[w],
-                CompKind::Radiator => continue,
-            };
+            let Some(slot) = cp.heat else { continue };
+            let p = m.tms.inputs.heat[slot];
             // isolated by the still coolant, a component keeps (part of) its own heat only
-            let (f, b) = (tms.cell0() + cp.cell, tms.comp0() + 2 * c);
+            let (f, b) = (tms.cell0() + cp.cell, tms.comp0() + cp.state);
             let e: f64 = [f, b, b + 1].iter().map(|&i| stored_heat_of(tms, i, r.x[i], r.x0[i])).sum();
             assert!(e > 0.0 && e <= p * T_HELD, "{layout} comp {c}: holds {e} J of its {} J", p * T_HELD);
             assert!(r.x[f] > ambient && r.x[b] > ambient, "{layout} comp {c}");
@@ -463,9 +460,8 @@ fn reversed_branch_flow_keeps_temperatures_bounded_and_energy_conserved() {
     // backwards, the front-left motor's coolant comes from the return node and leaves into the
     // inverter: the inverter's coolant is warmer than the motor's
     let tms = &m.tms;
-    let cell = |kind: CompKind| tms.comps.iter().find(|c| c.kind == kind).unwrap().cell;
-    let (t_motor, t_inv) =
-        (r.x[tms.cell0() + cell(CompKind::Motor(0))], r.x[tms.cell0() + cell(CompKind::Inverter(0))]);
+    let cell = |name: &str| tms.comps[(0..tms.comps.len()).find(|&c| tms.comp_name(c) == name).unwrap()].cell;
+    let (t_motor, t_inv) = (r.x[tms.cell0() + cell("motor_FL")], r.x[tms.cell0() + cell("inverter_FL")]);
     assert!(t_inv > t_motor, "reversed loop: inverter coolant {t_inv} K, motor coolant {t_motor} K");
 }
 
@@ -509,8 +505,8 @@ fn with_no_drive_heat_only_the_pumps_warm_the_coolant() {
         );
         // the bodies are not heated themselves: none is warmer than the warmest coolant
         let t_cool_max = r.x[tms.cell0()..tms.comp0()].iter().fold(f64::NEG_INFINITY, |a, &t| a.max(t));
-        for c in 0..tms.comps.len() {
-            let tb = r.x[tms.comp0() + 2 * c];
+        for (c, cp) in tms.comps.iter().enumerate() {
+            let tb = r.x[tms.comp0() + cp.state];
             assert!(tb <= t_cool_max + 1e-6, "{layout}: body {c} at {tb} K above the coolant's {t_cool_max} K");
         }
     }

@@ -392,7 +392,7 @@ impl Layout {
                             name: e.name.clone(),
                             element: elements.len(),
                             branch: bi,
-                            model,
+                            model: *model,
                             serves,
                             controller,
                             cmd_override: None,

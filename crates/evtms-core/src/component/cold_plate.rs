@@ -15,8 +15,8 @@ use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{FITTED_PARAMS, Fitted};
 use super::{
-    BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, Local, LocalPattern, ParamError,
-    PartFlows, PartObservation, ThermalPart, ThermalView,
+    BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, Local, LocalPattern, ParamError, PartFlows,
+    PartObservation, ThermalPart, ThermalView,
 };
 use crate::thermal::models::ColdPlate;
 use crate::thermal::tables::CoolantUa;
@@ -29,7 +29,11 @@ pub struct ColdPlateType;
 static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
     let own = [
         ParamSpec::optional("group", ParamKind::Name, "group it is reported in (default `cold_plate`)"),
-        ParamSpec::number("body_heat_capacity_kj_per_k", ParamKind::positive(Unit::KJ_PER_K), "heat capacity of the body"),
+        ParamSpec::number(
+            "body_heat_capacity_kj_per_k",
+            ParamKind::positive(Unit::KJ_PER_K),
+            "heat capacity of the body",
+        ),
         ParamSpec::number_or(
             "ua_ambient_w_per_k",
             ParamKind::non_negative(Unit::SI),
@@ -58,7 +62,8 @@ static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
 });
 
 fn heat_source(p: &ParamSet) -> Result<HeatSource, ParamError> {
-    let need = |k: &str, what: &str| p.num(k).map_err(|_| ParamError::new(k, format!("is required with heat = \"{what}\"")));
+    let need =
+        |k: &str, what: &str| p.num(k).map_err(|_| ParamError::new(k, format!("is required with heat = \"{what}\"")));
     Ok(match p.text("heat") {
         Some("constant") => HeatSource::Constant(need("heat_w", "constant")?),
         Some("battery") => HeatSource::Battery {

@@ -11,6 +11,9 @@ use std::f64::consts::PI;
 /// Most coolant cells one hose may be split into (bounds the model's size) \[-\].
 pub const MAX_CELLS_PER_HOSE: usize = 200;
 
+/// Smallest inner diameter of a hose \[m\].
+pub const MIN_DIAMETER: f64 = 2e-3;
+
 /// The type.
 pub struct HoseType;
 
@@ -34,14 +37,10 @@ const LIBRARY: [ParamSpec; 4] = [
 ];
 
 const ELEMENT: [ParamSpec; 4] = [
-    ParamSpec::number(
-        "length_m",
-        ParamKind::Number { unit: Unit::SI, lo: 0.0, lo_open: true, hi: 1000.0 },
-        "length",
-    ),
+    ParamSpec::number("length_m", ParamKind::Number { unit: Unit::SI, lo: 0.0, lo_open: true, hi: 1000.0 }, "length"),
     ParamSpec::number(
         "diameter_mm",
-        ParamKind::Number { unit: Unit::MM, lo: 2.0, lo_open: false, hi: 500.0 },
+        ParamKind::Number { unit: Unit::MM, lo: 0.0, lo_open: true, hi: 500.0 },
         "inner diameter",
     ),
     ParamSpec::number_or(
@@ -86,6 +85,16 @@ impl ComponentType for HoseType {
                 None => lib.num("wall_compliance_per_mpa")?,
             },
         };
+        if pipe.diameter < MIN_DIAMETER {
+            return Err(ParamError::new(
+                "diameter_mm",
+                format!(
+                    "= {} must be ≥ {} (thinner passages are outside the friction and heat-transfer correlations)",
+                    pipe.diameter * 1e3,
+                    MIN_DIAMETER * 1e3
+                ),
+            ));
+        }
         let segment = lib.num("segment_length_m")?;
         let n = (pipe.length / segment).ceil().max(1.0);
         if n > MAX_CELLS_PER_HOSE as f64 {

@@ -2,13 +2,13 @@
 //! drop, conductance from the channel geometry and the module's series resistance) and the
 //! paper's three masses, heated by the inverter losses of its station.
 
+use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{
     Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
 };
 use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
-use super::ThermalView;
 use crate::fluid::Air;
 use crate::powertrain::WHEEL_NAMES;
 use crate::thermal::models::{ColdPlate, SurfaceConvection};

@@ -96,7 +96,7 @@ pub enum HydraulicElement {
     /// an electric pump with its flow controller, guaranteeing the minimum flows of `serves`
     Pump {
         /// curve, efficiency, limits
-        model: PumpModel,
+        model: Box<PumpModel>,
         /// PI flow controller
         controller: FlowController,
         /// branches (by index) whose minimum flow it guarantees

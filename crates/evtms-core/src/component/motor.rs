@@ -2,13 +2,13 @@
 //! pressure drop, conductance from the channel geometry) and the paper's three masses, heated
 //! by the motor losses of its station.
 
+use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
+use super::registry::{TableCache, cached};
 use super::three_mass::{
     Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
 };
 use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
-use super::ThermalView;
-use super::registry::{TableCache, cached};
 use crate::fluid::Air;
 use crate::powertrain::WHEEL_NAMES;
 use crate::thermal::models::CoilJacket;
@@ -25,11 +25,7 @@ static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
         ParamSpec::number("jacket.turns", ParamKind::positive(Unit::SI), "number of turns"),
         ParamSpec::number("jacket.coil_diameter_mm", ParamKind::positive(Unit::MM), "channel centre diameter"),
         ParamSpec::number("jacket.rib_thickness_mm", ParamKind::positive(Unit::MM), "rib thickness between turns"),
-        ParamSpec::number(
-            "jacket.wall_conductivity_w_per_mk",
-            ParamKind::positive(Unit::SI),
-            "housing conductivity",
-        ),
+        ParamSpec::number("jacket.wall_conductivity_w_per_mk", ParamKind::positive(Unit::SI), "housing conductivity"),
     ];
     [&FITTED_PARAMS[..], &THREE_MASS_PARAMS[..], &jacket[..]].concat()
 });
@@ -133,9 +129,8 @@ pub struct JacketExchange {
 impl Exchange for JacketExchange {
     fn prepare(&mut self, ambient: f64) {
         let (j, s) = (self.jacket, self.data.surface);
-        self.tables = Some(cached(&MOTOR_TABLES, (j, s, ambient), || {
-            (CoolantUa::jacket(&j), SurfaceTable::new(&s, ambient))
-        }));
+        self.tables =
+            Some(cached(&MOTOR_TABLES, (j, s, ambient), || (CoolantUa::jacket(&j), SurfaceTable::new(&s, ambient))));
     }
     #[inline]
     fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {

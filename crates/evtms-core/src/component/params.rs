@@ -114,21 +114,22 @@ impl ParamKind {
     /// A number in 0…1.
     pub const FRACTION: ParamKind = ParamKind::between(Unit::SI, 0.0, 1.0);
 
-    /// Checks a number against the range; `Err` says why in a few words.
+    /// Checks a number against the range; `Err` names the bound it breaks.
     pub fn check(&self, v: f64) -> Result<(), String> {
         let ParamKind::Number { lo, lo_open, hi, .. } = *self else { return Ok(()) };
-        let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
-        if ok {
-            return Ok(());
+        if !v.is_finite() {
+            return Err("must be a finite number".into());
         }
-        Err(match (lo_open, hi.is_finite()) {
-            (true, false) if lo == 0.0 => "must be a finite number > 0".into(),
-            (false, false) if lo == 0.0 => "must be a finite number ≥ 0".into(),
-            (true, false) => format!("must be a finite number > {lo}"),
-            (false, false) => format!("must be a finite number ≥ {lo}"),
-            (true, true) => format!("must lie in ({lo}, {hi}]"),
-            (false, true) => format!("must lie in {lo}…{hi}"),
-        })
+        if lo_open && v <= lo {
+            return Err(format!("must be > {lo}"));
+        }
+        if !lo_open && v < lo {
+            return Err(format!("must be ≥ {lo}"));
+        }
+        if v > hi {
+            return Err(format!("must be ≤ {hi}"));
+        }
+        Ok(())
     }
 }
 
@@ -238,7 +239,7 @@ impl ParamSet {
         let ParamKind::Number { unit, .. } = spec.kind else {
             return Err(ParamError::new(spec.key, "is not a number parameter"));
         };
-        spec.kind.check(v).map_err(|m| ParamError::new(spec.key, format!("= {v}: {m}")))?;
+        spec.kind.check(v).map_err(|m| ParamError::new(spec.key, format!("= {v} {m}")))?;
         self.insert(spec.key, ParamValue::Number(unit.to_si(v)), Some(v));
         Ok(())
     }

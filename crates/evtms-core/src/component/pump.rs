@@ -37,9 +37,17 @@ const LIBRARY: [ParamSpec; 19] = [
         ParamKind::Map { x: ("flow_lpm", Unit::LPM), y: ("dp_kpa", Unit::KPA), z: "efficiency", z_lo: 0.0, z_hi: 1.0 },
         "measured efficiency map, CSV flow_lpm,dp_kpa,efficiency (instead of the loss model)",
     ),
-    ParamSpec::optional("efficiency.bep_flow_lpm", ParamKind::positive(Unit::LPM), "best-efficiency flow at full command"),
+    ParamSpec::optional(
+        "efficiency.bep_flow_lpm",
+        ParamKind::positive(Unit::LPM),
+        "best-efficiency flow at full command",
+    ),
     ParamSpec::optional("efficiency.hydraulic_max", EFFICIENCY, "peak hydraulic efficiency of the impeller"),
-    ParamSpec::optional("efficiency.x_width", ParamKind::positive(Unit::SI), "width of the η_h parabola in Q/(Cmd Q_bep)"),
+    ParamSpec::optional(
+        "efficiency.x_width",
+        ParamKind::positive(Unit::SI),
+        "width of the η_h parabola in Q/(Cmd Q_bep)",
+    ),
     ParamSpec::optional("efficiency.drive_max", EFFICIENCY, "peak efficiency of BLDC motor and driver"),
     ParamSpec::optional("efficiency.fixed_loss_w", ParamKind::non_negative(Unit::SI), "electronics loss"),
     ParamSpec::number_or(
@@ -143,9 +151,8 @@ impl ComponentType for PumpType {
         }
         let mut serves = Vec::with_capacity(names.len());
         for n in names {
-            serves.push(
-                ctx.branch(n).ok_or_else(|| ParamError::new("serves", format!("branch `{n}` does not exist")))?,
-            );
+            serves
+                .push(ctx.branch(n).ok_or_else(|| ParamError::new("serves", format!("branch `{n}` does not exist")))?);
         }
         Ok(Box::new(Pump {
             model,
@@ -178,7 +185,7 @@ impl Component for Pump {
     fn flow(&self, kf: f64) -> FlowSpec {
         FlowSpec {
             element: HydraulicElement::Pump {
-                model: self.model.clone(),
+                model: Box::new(self.model.clone()),
                 controller: self.controller,
                 serves: self.serves.clone(),
             },

@@ -3,11 +3,11 @@
 //! from the core geometry, and the paper's three masses; its air stream is the heat the
 //! circuit rejects.
 
+use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{Exchange, FITTED_PARAMS, Fitted, ThreeMassPart};
 use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
-use super::ThermalView;
 use crate::fluid::Air;
 use crate::interp::Grid2;
 use crate::thermal::models::{RadiatorCore, RadiatorGeometry};
@@ -96,16 +96,16 @@ impl ComponentType for RadiatorType {
         let core = read_core(p)?;
         let bad = |key: &str, why: &str| {
             let k = format!("core.{key}");
-            ParamError::new(&k, format!("= {}: {why}", p.file_value(&k).unwrap_or(f64::NAN)))
+            ParamError::new(&k, format!("= {} {why}", p.file_value(&k).unwrap_or(f64::NAN)))
         };
         if core.tube_thickness <= 2.0 * core.tube_wall
             || core.tube_pitch <= core.tube_thickness
             || core.fin_pitch <= core.fin_thickness
         {
-            return Err(bad("tube_thickness_mm", "core geometry is inconsistent (tube walls, pitches)"));
+            return Err(bad("tube_thickness_mm", "makes an inconsistent core (tube walls, pitches)"));
         }
         if core.tubes * core.tube_pitch > core.height * 1.05 {
-            return Err(bad("tubes", "tubes × tube pitch exceed the core height"));
+            return Err(bad("tubes", "is too many: tubes × tube pitch exceed the core height"));
         }
         Ok(())
     }

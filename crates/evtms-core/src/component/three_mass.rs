@@ -51,8 +51,16 @@ pub const THREE_MASS_PARAMS: [ParamSpec; 9] = [
     ParamSpec::number("thermal.k_heat_fluid", ParamKind::FRACTION, "share of the losses released in the coolant"),
     ParamSpec::number("thermal.air_volume_l", ParamKind::positive(Unit::LITRE), "air mass around the component"),
     ParamSpec::number("thermal.surface_area_m2", ParamKind::positive(Unit::SI), "body surface exposed to the air"),
-    ParamSpec::number("thermal.surface_length_m", ParamKind::positive(Unit::SI), "length of that surface along the flow"),
-    ParamSpec::number("thermal.air_speed_factor", ParamKind::non_negative(Unit::SI), "local air speed over vehicle speed"),
+    ParamSpec::number(
+        "thermal.surface_length_m",
+        ParamKind::positive(Unit::SI),
+        "length of that surface along the flow",
+    ),
+    ParamSpec::number(
+        "thermal.air_speed_factor",
+        ParamKind::non_negative(Unit::SI),
+        "local air speed over vehicle speed",
+    ),
     ParamSpec::number(
         "thermal.air_flow_area_m2",
         ParamKind::positive(Unit::SI),
@@ -98,7 +106,7 @@ impl Fitted {
     /// The curve may not be flat: kp1 and kp2 cannot both be zero.
     pub fn check(p: &ParamSet) -> Result<(), ParamError> {
         if p.num("kp1_kpa_per_lpm2")? + p.num("kp2_kpa_per_lpm")? <= 0.0 {
-            return Err(ParamError::new("kp1_kpa_per_lpm2", "= 0: kp1 and kp2 cannot both be zero"));
+            return Err(ParamError::new("kp1_kpa_per_lpm2", "= 0 with kp2 = 0: kp1 and kp2 cannot both be zero"));
         }
         Ok(())
     }

@@ -158,7 +158,9 @@ impl CoolantUa {
     /// The radiator tubes' UA(Re, T).
     pub fn radiator(core: &RadiatorCore, geom: &RadiatorGeometry) -> Self {
         let c = Coolant;
-        CoolantUa::new(geom.d_in, geom.a_flow_in, Q_MAX_RADIATOR, &[2300.0, 1e4], |q, t| core.ua_coolant(geom, &c, q, t))
+        CoolantUa::new(geom.d_in, geom.a_flow_in, Q_MAX_RADIATOR, &[2300.0, 1e4], |q, t| {
+            core.ua_coolant(geom, &c, q, t)
+        })
     }
 }
 
@@ -202,24 +204,58 @@ mod tests {
     use super::*;
     use crate::units::lpm_to_m3s;
 
+    /// Geometries of the size of the built-in components (test data).
+    fn components() -> (CoilJacket, ColdPlate, RadiatorCore, SurfaceConvection, SurfaceConvection) {
+        let jacket = CoilJacket {
+            width: 0.014,
+            height: 0.008,
+            turns: 5.0,
+            coil_diameter: 0.466,
+            rib_thickness: 0.003,
+            k_wall: 150.0,
+        };
+        let plate = ColdPlate {
+            channels: 16.0,
+            width: 0.002,
+            height: 0.005,
+            length: 0.19,
+            fin_thickness: 0.001,
+            k_plate: 200.0,
+            series_resistance: 0.0346,
+        };
+        let core = RadiatorCore {
+            width: 0.72,
+            height: 0.59,
+            depth: 0.045,
+            tubes: 58.0,
+            tube_pitch: 0.010,
+            tube_thickness: 0.002,
+            tube_wall: 0.0003,
+            fin_pitch: 0.0017,
+            fin_thickness: 0.00008,
+            louver_pitch: 0.0012,
+            louver_length: 0.0066,
+            louver_angle_deg: 28.0,
+            k_fin: 180.0,
+            ram_air_ratio: 0.2,
+            natural_face_velocity: 0.2,
+            fan_face_velocity: 4.0,
+        };
+        let motor = SurfaceConvection { area: 0.25, length: 0.45, speed_factor: 0.4 };
+        let inverter = SurfaceConvection { area: 0.08, length: 0.19, speed_factor: 0.4 };
+        (jacket, plate, core, motor, inverter)
+    }
+
     #[test]
     fn tables_follow_the_correlations_within_half_a_percent() {
-        let l = crate::circuit::component::tests_support::library();
-        let core = &l.radiator_thermal.core;
+        let (jacket, plate, core, motor_surface, inverter_surface) = components();
+        let core = &core;
         let g = core.geometry();
         let amb = c_to_k(45.0);
-        let t = HtcTables::new(
-            &l.motor_thermal.jacket,
-            &l.inverter_thermal.plate,
-            core,
-            &g,
-            &l.motor_thermal.three_mass.surface,
-            &l.inverter_thermal.three_mass.surface,
-            amb,
-        );
+        let t = HtcTables::new(&jacket, &plate, core, &g, &motor_surface, &inverter_surface, amb);
         let c = Coolant;
         let vt = viscosity_table(&c);
-        let ms = &l.motor_thermal.three_mass.surface;
+        let ms = &motor_surface;
         let mut worst = [0.0f64; 6];
         // quasi-random points over the flows, temperatures and speeds of the runs
         for k in 0..2000 {
@@ -232,8 +268,8 @@ mod tests {
             // surface heat flows against the scale of a 5 K difference at that speed
             let q_scale = ms.ua(&Air, v, amb + 5.0, amb) * 5.0;
             let errs = [
-                t.jacket.eval(&c, mu, q, tk) / l.motor_thermal.jacket.ua(&c, q, tk) - 1.0,
-                t.plate.eval(&c, mu, q, tk) / l.inverter_thermal.plate.ua(&c, q, tk) - 1.0,
+                t.jacket.eval(&c, mu, q, tk) / jacket.ua(&c, q, tk) - 1.0,
+                t.plate.eval(&c, mu, q, tk) / plate.ua(&c, q, tk) - 1.0,
                 t.radiator_coolant.eval(&c, mu, 4.0 * q, tk) / core.ua_coolant(&g, &c, 4.0 * q, tk) - 1.0,
                 t.radiator_air.eval(0.2 + 8.0 * u.0, tk) / core.air_side(&g, &Air, 0.2 + 8.0 * u.0, tk).0 - 1.0,
                 (t.motor_surface.heat(v, dt) - ms.ua(&Air, v, amb + dt, amb) * dt)

@@ -89,7 +89,11 @@ impl TmsModel {
         let mut heat_inputs = Vec::new();
         for (slot, &c) in heated.iter().enumerate() {
             comps[c].heat = Some(slot);
-            heat_inputs.push(HeatInput { name: format!("{}_heat_w", names[c]), comp: c, source: parts[c].heat_source() });
+            heat_inputs.push(HeatInput {
+                name: format!("{}_heat_w", names[c]),
+                comp: c,
+                source: parts[c].heat_source(),
+            });
         }
         let mut heated_groups: Vec<usize> = heated.iter().map(|&c| comps[c].group).collect();
         heated_groups.sort_unstable();

@@ -47,7 +47,8 @@ impl Observed for CoupledModel {
         let tms = &self.tms;
         let net = &tms.net;
         let ng = tms.heated_groups.len();
-        let (body0, inlet0, margin_at, flow0) = (HEAD.len(), HEAD.len() + ng, HEAD.len() + 2 * ng, HEAD.len() + 2 * ng + 1);
+        let (body0, inlet0, margin_at, flow0) =
+            (HEAD.len(), HEAD.len() + ng, HEAD.len() + 2 * ng, HEAD.len() + 2 * ng + 1);
         let eta_at = flow0 + ng;
         out[0] = t;
         out[1] = ms_to_kmh(u.vehicle_speed);
