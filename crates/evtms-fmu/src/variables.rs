@@ -258,7 +258,7 @@ impl Variables {
         let mut inputs: Vec<(String, InputKind, f64, String)> = Vec::new();
         match part {
             Part::Tms => {
-                for (slot, h) in model.tms.heat_inputs.iter().enumerate() {
+                for (slot, h) in model.tms.heat_inputs[..model.tms.n_external_heat].iter().enumerate() {
                     let who = h.name.trim_end_matches("_heat_w").replace('_', " ");
                     inputs.push((h.name.clone(), InputKind::Heat(slot), 0.0, format!("heat power of {who}")));
                 }

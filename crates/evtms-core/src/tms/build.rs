@@ -85,7 +85,12 @@ impl TmsModel {
             return Err(BuildError::TooManyHeatInputs(heated.len()));
         }
         let names: Vec<String> = comps.iter().map(|cp| net.elements[cp.element].name.clone()).collect();
-        heated.sort_by(|&a, &b| comps[a].group.cmp(&comps[b].group).then_with(|| names[a].cmp(&names[b])));
+        // fed from outside first, constant sources last; then by group and name
+        let constant = |c: usize| matches!(parts[c].heat_source(), HeatSource::Constant(_));
+        heated.sort_by(|&a, &b| {
+            (constant(a), comps[a].group).cmp(&(constant(b), comps[b].group)).then_with(|| names[a].cmp(&names[b]))
+        });
+        let n_external_heat = heated.iter().filter(|&&c| !constant(c)).count();
         let mut heat_inputs = Vec::new();
         for (slot, &c) in heated.iter().enumerate() {
             comps[c].heat = Some(slot);
@@ -99,13 +104,7 @@ impl TmsModel {
         heated_groups.sort_unstable();
         heated_groups.dedup();
         let node_mass = net.nodes.iter().map(|n| rho * n.volume.max(NODE_VOLUME_MIN)).collect();
-        let mut inputs = TmsInputs::idle(ambient);
-        for h in &heat_inputs {
-            if let (HeatSource::Constant(p), Some(s)) = (h.source, comps[h.comp].heat) {
-                inputs.heat[s] = p;
-            }
-        }
-        Ok(TmsModel {
+        let mut m = TmsModel {
             net,
             cells,
             branch_cells,
@@ -114,12 +113,17 @@ impl TmsModel {
             comps,
             parts,
             heat_inputs,
+            n_external_heat,
             groups,
             heated_groups,
             n_comp_states: n_states,
             rho,
-            inputs,
-        })
+            inputs: TmsInputs::idle(ambient),
+        };
+        let mut u = m.inputs;
+        m.apply_constant_heat(&mut u);
+        m.inputs = u;
+        Ok(m)
     }
 
     /// Initial state: every temperature at `t0` \[K\], the hydraulic states `hyd`, integrals 0.
@@ -143,8 +147,19 @@ impl TmsModel {
         self.heat_inputs.iter().position(|h| h.name == name)
     }
 
-    /// Names of the heat inputs, in input order.
+    /// Names of the heat inputs fed from outside (constant sources are not inputs), in input
+    /// order: the heat columns of a TMS input table, the FMU's heat inputs.
     pub fn heat_input_names(&self) -> Vec<String> {
-        self.heat_inputs.iter().map(|h| h.name.clone()).collect()
+        self.heat_inputs[..self.n_external_heat].iter().map(|h| h.name.clone()).collect()
+    }
+
+    /// Sets the constant heat sources in `u`.
+    #[inline]
+    pub fn apply_constant_heat(&self, u: &mut TmsInputs) {
+        for (s, h) in self.heat_inputs.iter().enumerate().skip(self.n_external_heat) {
+            if let HeatSource::Constant(p) = h.source {
+                u.heat[s] = p;
+            }
+        }
     }
 }

@@ -158,6 +158,7 @@ impl CoupledModel {
                     u.vehicle_speed += s * du.vehicle_speed;
                     u.ambient += s * du.ambient;
                     u.fan += s * du.fan;
+                    self.tms.apply_constant_heat(&mut u);
                     (None, u)
                 }
                 _ => (None, self.tms.inputs),
@@ -167,6 +168,8 @@ impl CoupledModel {
 
     /// Sets the held TMS inputs (TMS-only models; XiL and FMU drivers).
     pub fn set_inputs(&mut self, u: TmsInputs) {
+        let mut u = u;
+        self.tms.apply_constant_heat(&mut u);
         self.tms.inputs = u;
         self.ambient = u.ambient;
         self.fan = u.fan;

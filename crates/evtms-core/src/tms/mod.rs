@@ -116,8 +116,11 @@ pub struct TmsModel {
     pub comps: Vec<Comp>,
     /// their thermal parts (same order)
     pub parts: Vec<Box<dyn ThermalPart>>,
-    /// heat inputs
+    /// heat inputs: those fed from outside first (drive, tables, FMU, real-time inputs), then
+    /// the constant ones
     pub heat_inputs: Vec<HeatInput>,
+    /// how many heat inputs are fed from outside (the first ones)
+    pub n_external_heat: usize,
     /// report groups (`motor`, `inverter`, …)
     pub groups: Vec<String>,
     /// the groups with heated components: those the aggregate outputs report
@@ -475,6 +478,10 @@ impl TmsModel {
                     pat.add(ii(integral::AMBIENT), k);
                 }
             }
+            // the air streams depend on the vehicle speed (integral rows are left out of the
+            // colouring: this changes no Jacobian)
+            pat.add_all(ii(integral::RADIATOR), input_states.iter().copied());
+            pat.add_all(ii(integral::AMBIENT), input_states.iter().copied());
             let q = off + net.q_index(cp.branch);
             let r = self.branch_cells[cp.branch].clone();
             let f = off + c0 + cp.cell;
