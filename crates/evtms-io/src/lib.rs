@@ -6,7 +6,6 @@
 //! - [`maps`]: efficiency-map files (CSV long format or TOML grids).
 //! - [`csv_sink`]: a CSV [`evtms_solve::Sink`] that writes atomically.
 //! - [`plot`]: PNG + SVG line charts, heat maps and bar charts.
-//! - [`signals`]: signals files of the real-time link (input and output names, link settings).
 //!
 //! Every problem with a user's input is an [`error::InputError`]: one line naming the file,
 //! the line (or key) and what is wrong.
@@ -21,7 +20,6 @@ pub mod layouts;
 pub mod maps;
 pub mod plot;
 pub mod points;
-pub mod signals;
 pub mod tms_inputs;
 pub mod vehicle;
 

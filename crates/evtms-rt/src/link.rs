@@ -1,9 +1,10 @@
 //! The UDP link to one peer: non-blocking receive of its datagrams (only from its address
 //! and sender id, in sequence order), the missing-input policy, silence detection, and
-//! sending our outputs. Buffers are allocated once, when the link is made.
+//! sending our outputs. Buffers are allocated once, when the link is made; the HMAC of a
+//! keyed link is computed in the exchange part of a period, on those buffers.
 
-use crate::protocol::{self, Counters, Drop, FLAG_SAFE_STATE, MAX_DATAGRAM, Receiver};
-use crate::signals::{Missing, SignalMap};
+use crate::protocol::{Counters, FLAG_SAFE_STATE, MAX_DATAGRAM, Receiver, Sender};
+use crate::signals::{Input, Missing, SignalMap};
 use serde::Serialize;
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -21,8 +22,35 @@ pub enum Consume {
 
 /// Datagrams received ahead of their time (lockstep), kept in a small ring.
 const PENDING: usize = 16;
-/// Consecutive out-of-order datagrams after which the peer is taken to have restarted.
-const RESTART_AFTER: u32 = 50;
+
+/// Why a pair of addresses cannot make a link (checked before anything runs).
+pub fn check_addresses(bind: SocketAddr, peer: SocketAddr) -> Result<(), String> {
+    if peer.port() == 0 {
+        return Err(format!("--peer {peer}: port 0 is not a destination; give the port the peer listens on"));
+    }
+    if peer.ip().is_unspecified() {
+        return Err(format!("--peer {peer}: {} is not a destination; give the peer's address", peer.ip()));
+    }
+    if bind.is_ipv4() != peer.is_ipv4() {
+        let fam = |a: &SocketAddr| if a.is_ipv4() { "IPv4" } else { "IPv6" };
+        return Err(format!(
+            "--bind {bind} is {} but --peer {peer} is {}: bind an address of the peer's family",
+            fam(&bind),
+            fam(&peer)
+        ));
+    }
+    Ok(())
+}
+
+/// The warning for a socket bound beyond loopback without a key (anyone who can reach the
+/// port and forge the peer's address can set the model's inputs), or `None`.
+pub fn exposure_warning(bound: SocketAddr, keyed: bool) -> Option<String> {
+    (!keyed && !bound.ip().is_loopback()).then(|| {
+        format!(
+            "warning: {bound} is reachable from other hosts and the link has no key: anyone who can send to this port from the peer's address can inject inputs into the model; set [link] key_file in the signals file, or run the link inside a VPN (docs/xil.md)"
+        )
+    })
+}
 
 /// Counters and state of a link, for reports.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
@@ -43,8 +71,18 @@ pub struct LinkReport {
     pub safe_state_s: f64,
     /// datagrams sent again while waiting for the peer in lockstep
     pub retransmits: u64,
-    /// restarts of the peer detected (its sequence numbers began again)
+    /// restarts of the peer followed (a datagram flagged as a new session, with a newer
+    /// session id)
     pub peer_restarts: u64,
+    /// received input values refused (NaN or infinite heat, speed, torque, …: the last valid
+    /// value is held instead); a NaN pump command is not counted (it means flow control)
+    pub rejected_values: u64,
+    /// whether datagrams are tagged and checked with a pre-shared key
+    pub authenticated: bool,
+    /// the local address and port bound
+    pub bound: Option<SocketAddr>,
+    /// the peer's address
+    pub peer: Option<SocketAddr>,
 }
 
 /// A link to one peer.
@@ -55,8 +93,11 @@ pub struct Link {
     rx: Receiver,
     /// the signals
     pub map: SignalMap,
+    tx: Sender,
     inbuf: Vec<u8>,
     outbuf: Vec<u8>,
+    /// last valid value of each input (NaN: none yet)
+    valid: Vec<f64>,
     outvals: Vec<f64>,
     scratch: Vec<f64>,
     pending: Vec<(f64, Vec<f64>)>,
@@ -69,26 +110,35 @@ pub struct Link {
     received: u32,
     fresh: bool,
     last_rx: Instant,
-    seq_out: u64,
     last_len: usize,
-    stale_run: u32,
     report: LinkReport,
     consume: Consume,
 }
 
 impl Link {
-    /// Binds `bind` and links to `peer` with the signals `map`.
+    /// Binds `bind` and links to `peer` with the signals `map` (and its key, if any); our
+    /// datagrams carry a fresh session id.
     pub fn new(bind: SocketAddr, peer: SocketAddr, map: SignalMap, consume: Consume) -> io::Result<Self> {
+        check_addresses(bind, peer).map_err(|e| io::Error::new(io::ErrorKind::InvalidInput, e))?;
         let socket = UdpSocket::bind(bind)?;
         socket.set_nonblocking(true)?;
         let n_in = map.inputs.len();
         let n_out = map.outputs.len();
+        let key = map.link.key.clone();
+        let report = LinkReport {
+            authenticated: key.is_some(),
+            bound: socket.local_addr().ok(),
+            peer: Some(peer),
+            ..LinkReport::default()
+        };
         Ok(Self {
             socket,
             peer,
-            rx: Receiver::new(map.link.peer_id, n_in),
+            rx: Receiver::with_key(map.link.peer_id, n_in, key.clone()),
+            tx: Sender::with_session(map.link.sender_id, crate::protocol::fresh_session_id(), key),
             inbuf: vec![0; MAX_DATAGRAM + 1],
             outbuf: vec![0; MAX_DATAGRAM],
+            valid: vec![f64::NAN; n_in],
             outvals: vec![0.0; n_out],
             scratch: vec![0.0; n_in],
             pending: (0..PENDING).map(|_| (0.0, vec![0.0; n_in])).collect(),
@@ -101,10 +151,8 @@ impl Link {
             received: 0,
             fresh: false,
             last_rx: Instant::now(),
-            seq_out: 0,
             last_len: 0,
-            stale_run: 0,
-            report: LinkReport::default(),
+            report,
             consume,
             map,
         })
@@ -126,24 +174,11 @@ impl Link {
                         self.report.wrong_peer += 1;
                         continue;
                     }
-                    match self.rx.accept(&self.inbuf[..len], &mut self.scratch) {
-                        Ok(h) => {
-                            accepted += 1;
-                            self.stale_run = 0;
-                            self.last_rx = Instant::now();
-                            self.push_pending(h.time);
-                        }
-                        Err(Drop::OutOfOrder) => {
-                            // a peer that restarted numbers from 0 again: after a run of
-                            // "old" datagrams, start over with its numbering
-                            self.stale_run += 1;
-                            if self.stale_run >= RESTART_AFTER {
-                                self.rx.reset();
-                                self.stale_run = 0;
-                                self.report.peer_restarts += 1;
-                            }
-                        }
-                        Err(_) => {}
+                    if let Ok(h) = self.rx.accept(&self.inbuf[..len], &mut self.scratch) {
+                        accepted += 1;
+                        self.last_rx = Instant::now();
+                        self.refuse_non_finite();
+                        self.push_pending(h.time);
                     }
                 }
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => break,
@@ -152,6 +187,22 @@ impl Link {
             }
         }
         accepted
+    }
+
+    /// Replaces each non-finite received value by the last valid one of its input and counts
+    /// it (a NaN pump command stays: it hands the pump back to flow control).
+    fn refuse_non_finite(&mut self) {
+        for ((v, valid), input) in self.scratch.iter_mut().zip(&mut self.valid).zip(&self.map.inputs) {
+            if matches!(input, Input::PumpCmd(_) | Input::Ignored) {
+                continue;
+            }
+            if v.is_finite() {
+                *valid = *v;
+            } else {
+                self.report.rejected_values += 1;
+                *v = *valid;
+            }
+        }
     }
 
     fn push_pending(&mut self, time: f64) {
@@ -248,10 +299,9 @@ impl Link {
             *v = row[c];
         }
         let flags = if safe { FLAG_SAFE_STATE } else { 0 };
-        match protocol::encode(self.map.link.sender_id, self.seq_out, t, flags, &self.outvals, &mut self.outbuf) {
+        match self.tx.encode(t, flags, &self.outvals, &mut self.outbuf) {
             Ok(len) => {
                 self.last_len = len;
-                self.seq_out += 1;
                 self.transmit(len);
             }
             Err(_) => self.report.send_errors += 1,
@@ -309,7 +359,13 @@ impl Link {
 
     /// Counters.
     pub fn report(&self) -> LinkReport {
-        LinkReport { rx: *self.rx.counters(), ..self.report }
+        let rx: Counters = *self.rx.counters();
+        LinkReport { rx, peer_restarts: rx.restarts, ..self.report }
+    }
+
+    /// Whether the link tags and checks datagrams with a key.
+    pub fn keyed(&self) -> bool {
+        self.rx.keyed()
     }
 }
 

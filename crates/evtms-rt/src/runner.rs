@@ -16,6 +16,24 @@ use evtms_solve::{FixedOptions, FixedStepper, Sink};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
+/// Consecutive failed steps after which a run ends by default (0.1 s at 1 ms).
+pub const MAX_CONSECUTIVE_FAILURES: u64 = 100;
+/// Name of the column the loop adds to the sampled rows: steps that failed since the
+/// previous sample (0 in a healthy run).
+pub const FAILED_STEPS_COLUMN: &str = "failed_steps";
+
+/// Why a real-time run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// all the steps asked for were taken
+    Completed,
+    /// SIGINT or SIGTERM (the signal number is in the report)
+    Signal,
+    /// too many consecutive failed steps
+    FailedSteps,
+}
+
 /// Settings of a real-time run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RtOptions {
@@ -36,6 +54,11 @@ pub struct RtOptions {
     pub lockstep: Option<f64>,
     /// lockstep: resend our last datagram after this long without an answer
     pub retransmit: Duration,
+    /// end the loop at the end of the period in which SIGINT or SIGTERM arrived
+    /// ([`crate::stop`]; the caller installs the handler)
+    pub stop_on_signal: bool,
+    /// end the run after this many consecutive failed steps (the model cannot go on)
+    pub max_consecutive_failures: u64,
 }
 
 impl Default for RtOptions {
@@ -49,6 +72,8 @@ impl Default for RtOptions {
             sample_dt: Some(1.0),
             lockstep: None,
             retransmit: Duration::from_millis(2),
+            stop_on_signal: false,
+            max_consecutive_failures: MAX_CONSECUTIVE_FAILURES,
         }
     }
 }
@@ -72,6 +97,14 @@ pub struct RtReport {
     pub steps: u64,
     /// steps that could not be taken (singular matrix, non-finite state: the state was held)
     pub failed_steps: u64,
+    /// longest run of consecutive failed steps
+    pub failed_run_max: u64,
+    /// why the run ended
+    pub stop_reason: StopReason,
+    /// whether SIGINT or SIGTERM ended the run (what was measured until then is reported)
+    pub stopped_by_signal: bool,
+    /// the signal that ended the run (2 SIGINT, 15 SIGTERM)
+    pub signal: Option<i32>,
     /// timing of the model step (inputs, step, outputs) and of the loop
     pub timing: TimingSummary,
     /// the same for the whole loop body including the datagram I/O
@@ -198,7 +231,10 @@ pub fn run_rt(
     let mut out = vec![0.0; names.len()];
     let col = |n: &str| names.iter().position(|c| c == n);
     let (c_motor, c_inv, c_pump) = (col("motor_body_max_c"), col("inverter_body_max_c"), col("pump_power_w"));
-    sink.begin(&names)?;
+    let mut columns = names.clone();
+    columns.push(FAILED_STEPS_COLUMN.to_string());
+    let width = columns.len();
+    sink.begin(&columns)?;
     let mut breakpoint = model.enter_interval(t0);
     stepper.prepare(model, t0, x)?;
     let mut inputs = Inputs {
@@ -217,11 +253,17 @@ pub fn run_rt(
     let mut loop_timer = StepTimer::default();
     let mut pacer = Pacer::new(Duration::from_secs_f64(h), opts.spin);
     let mut failed = 0;
+    let mut failed_run = 0u64;
+    let mut failed_run_max = 0u64;
+    let mut failed_since_sample = 0u64;
+    let mut stop_reason = StopReason::Completed;
+    let mut signal = None;
+    let mut steps_taken = 0u64;
     let sample_every = opts.sample_dt.map(|dt| ((dt / h).round() as u64).max(1));
     // the samples wait in memory reserved here and reach the sink after the loop: no I/O in a
     // period (the file sinks publish their file at the end anyway)
     let n_samples = sample_every.map(|e| (n_steps / e) as usize + 1).unwrap_or(0);
-    let mut samples: Vec<f64> = Vec::with_capacity(n_samples * names.len());
+    let mut samples: Vec<f64> = Vec::with_capacity(n_samples * width);
     let start = Instant::now();
     if let Some(l) = link.as_deref_mut() {
         l.restart_clock();
@@ -229,6 +271,13 @@ pub fn run_rt(
     pacer.restart();
     let send_every = link.as_ref().map(|l| l.map.link.send_every.max(1) as u64).unwrap_or(1);
     for k in 0..n_steps {
+        if opts.stop_on_signal
+            && let Some(sig) = crate::stop::requested()
+        {
+            stop_reason = StopReason::Signal;
+            signal = Some(sig);
+            break;
+        }
         let t = t0 + k as f64 * h;
         let body_start = Instant::now();
         let lateness = body_start.saturating_duration_since(pacer.period_start());
@@ -264,9 +313,15 @@ pub fn run_rt(
         if t >= breakpoint - 1e-9 {
             breakpoint = model.enter_interval(t);
         }
-        if !stepper.step(model, t, x) {
+        if stepper.step(model, t, x) {
+            failed_run = 0;
+        } else {
             failed += 1;
+            failed_run += 1;
+            failed_since_sample += 1;
+            failed_run_max = failed_run_max.max(failed_run);
         }
+        steps_taken = k + 1;
         let t_new = t0 + (k + 1) as f64 * h;
         let send_now = link.is_some() && opts.lockstep.is_none() && (k + 1) % send_every == 0;
         let sample_now = sample_every.is_some_and(|e| (k + 1) % e == 0);
@@ -279,8 +334,10 @@ pub fn run_rt(
         {
             l.send(t_new, &out, inputs.safe);
         }
-        if sample_now {
+        if sample_now && samples.len() + width <= samples.capacity() {
             samples.extend_from_slice(&out);
+            samples.push(failed_since_sample as f64);
+            failed_since_sample = 0;
         }
         let body = body_start.elapsed();
         match opts.pace {
@@ -295,9 +352,21 @@ pub fn run_rt(
                 loop_timer.record_compute(body);
             }
         }
+        if failed_run >= opts.max_consecutive_failures.max(1) {
+            stop_reason = StopReason::FailedSteps;
+            break;
+        }
+    }
+    if steps_taken < n_steps {
+        // the last state reached, for the report and a last sample
+        model.observe(t0 + steps_taken as f64 * h, x, &mut out);
+        if sample_every.is_some() && steps_taken % sample_every.unwrap_or(1) != 0 {
+            samples.extend_from_slice(&out);
+            samples.push(failed_since_sample as f64);
+        }
     }
     let wall = start.elapsed().as_secs_f64();
-    for row in samples.chunks_exact(names.len().max(1)) {
+    for row in samples.chunks_exact(width) {
         sink.record(row)?;
     }
     sink.end()?;
@@ -307,10 +376,14 @@ pub fn run_rt(
         pace: opts.pace,
         step_ms: h * 1e3,
         states: model.len(),
-        simulated_s: n_steps as f64 * h,
+        simulated_s: steps_taken as f64 * h,
         wall_s: wall,
-        steps: n_steps,
+        steps: steps_taken,
         failed_steps: failed,
+        failed_run_max,
+        stop_reason,
+        stopped_by_signal: stop_reason == StopReason::Signal,
+        signal,
         timing: timer.summary(),
         loop_timing: loop_timer.summary(),
         jacobians: stepper.stats().jacobians,

@@ -46,11 +46,14 @@ pub struct LinkConfig {
     pub missing: Missing,
     /// steps between outgoing datagrams (1: every step)
     pub send_every: usize,
+    /// pre-shared key: every datagram is tagged with it and untagged or wrongly tagged ones
+    /// are dropped (`None`: no authentication)
+    pub key: Option<crate::auth::Key>,
 }
 
 impl Default for LinkConfig {
     fn default() -> Self {
-        Self { sender_id: 1, peer_id: 2, timeout: 0.1, missing: Missing::Hold, send_every: 1 }
+        Self { sender_id: 1, peer_id: 2, timeout: 0.1, missing: Missing::Hold, send_every: 1, key: None }
     }
 }
 

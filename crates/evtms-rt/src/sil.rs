@@ -12,7 +12,7 @@
 
 use crate::link::{Consume, Link, LinkReport};
 use crate::pace::{StepTimer, TimingSummary};
-use crate::protocol::{HEADER_LEN, MAX_DATAGRAM};
+use crate::protocol::{HEADER_LEN, MAX_DATAGRAM, TIME_OFFSET};
 use crate::signals::{LinkConfig, Missing, SignalConfig, SignalMap, WHEELS};
 use evtms_core::powertrain::CycleDrive;
 use evtms_core::system::{Observed, Scheduled};
@@ -50,7 +50,7 @@ pub fn node_signals(role_is_drive: bool, timeout: f64) -> SignalConfig {
     let (inputs, outputs) =
         if role_is_drive { (tms_outputs(), drive_outputs()) } else { (drive_outputs(), tms_outputs()) };
     SignalConfig {
-        link: LinkConfig { sender_id, peer_id, timeout, missing: Missing::Hold, send_every: 1 },
+        link: LinkConfig { sender_id, peer_id, timeout, missing: Missing::Hold, send_every: 1, key: None },
         inputs,
         outputs,
     }
@@ -249,9 +249,9 @@ impl Shim {
                     if opts.simulated_time {
                         if len >= HEADER_LEN {
                             let mut t = [0u8; 8];
-                            t.copy_from_slice(&d[24..32]);
+                            t.copy_from_slice(&d[TIME_OFFSET..TIME_OFFSET + 8]);
                             let shifted = f64::from_le_bytes(t) + opts.latency;
-                            d[24..32].copy_from_slice(&shifted.to_le_bytes());
+                            d[TIME_OFFSET..TIME_OFFSET + 8].copy_from_slice(&shifted.to_le_bytes());
                         } else {
                             rep.unreadable += 1;
                         }

@@ -1,7 +1,7 @@
 //! The UDP link: what it accepts, drops and counts, the missing-input policy, silence.
 
 use evtms_rt::link::{Consume, Link};
-use evtms_rt::protocol::{MAX_DATAGRAM, encode};
+use evtms_rt::protocol::{MAX_DATAGRAM, Sender, encode};
 use evtms_rt::signals::{Input, InputMode, LinkConfig, Missing, SignalMap};
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};
@@ -11,7 +11,7 @@ const PEER: u32 = 7;
 fn link(missing: Missing, timeout: f64) -> (Link, UdpSocket) {
     let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
     let map = SignalMap {
-        link: LinkConfig { sender_id: 3, peer_id: PEER, timeout, missing, send_every: 1 },
+        link: LinkConfig { sender_id: 3, peer_id: PEER, timeout, missing, send_every: 1, key: None },
         inputs: vec![Input::Ambient, Input::Fan],
         outputs: vec![],
         mode: InputMode::Heat,
@@ -52,7 +52,7 @@ fn every_bad_datagram_is_dropped_and_counted() {
     send(&datagram(PEER + 1, 4, 0.4, &[24.0, 0.5])); // wrong sender
     send(&datagram(PEER, 5, 0.5, &[25.0])); // wrong count
     let mut v2 = datagram(PEER, 6, 0.6, &[26.0, 0.5]);
-    v2[4] = 2; // version 2
+    v2[4] = 1; // EVTM v1
     send(&v2);
     send(&[0x45, 0x56, 0x54]); // short
     send(&vec![0u8; MAX_DATAGRAM + 100]); // oversized
@@ -110,24 +110,25 @@ fn a_silent_peer_is_noticed_after_the_timeout() {
 }
 
 #[test]
-fn a_restarted_peer_is_followed_again() {
+fn a_restarted_peer_is_followed_when_it_says_so() {
     let (mut l, peer) = link(Missing::Hold, 1.0);
     let to = l.local_addr().unwrap();
-    for seq in 0..100 {
-        peer.send_to(&datagram(PEER, 1000 + seq, seq as f64, &[1.0, 0.0]), to).unwrap();
-        if seq % 20 == 19 {
-            settle(&mut l, seq - 19, 20);
-        }
+    let mut buf = [0u8; MAX_DATAGRAM];
+    let mut before = Sender::with_session(PEER, 10, None);
+    for seq in 0..20u64 {
+        let n = before.encode(seq as f64, 0, &[1.0, 0.0], &mut buf).unwrap();
+        peer.send_to(&buf[..n], to).unwrap();
     }
-    // the peer restarts: numbers from 0 again, newer values
-    for seq in 0..60 {
-        peer.send_to(&datagram(PEER, seq, 100.0 + seq as f64, &[2.0, 0.0]), to).unwrap();
-        if seq % 20 == 19 {
-            settle(&mut l, 100 + seq - 19, 20);
-        }
+    settle(&mut l, 0, 20);
+    // the peer restarts: a fresh, larger session, numbers from 0, the new-session flag
+    let mut after = Sender::with_session(PEER, 11, None);
+    for seq in 0..5u64 {
+        let n = after.encode(seq as f64, 0, &[2.0, 0.0], &mut buf).unwrap();
+        peer.send_to(&buf[..n], to).unwrap();
     }
+    settle(&mut l, 20, 5);
     let r = l.report();
-    assert_eq!(r.peer_restarts, 1);
+    assert_eq!((r.peer_restarts, r.rx.accepted, r.rx.dropped()), (1, 25, 0), "{r:?}");
     l.take_up(1e9);
     assert_eq!(l.value(0, 1e9), 2.0);
 }

@@ -1,9 +1,12 @@
-//! Tests of the X-in-the-loop datagram: round trips, the byte layout, every malformed case,
-//! the receive-side filter, and fuzzing of decode and accept with random and mutated bytes.
+//! Tests of the X-in-the-loop datagram (EVTM v2): round trips, the byte layout, every
+//! malformed case, the receive-side filter, and fuzzing of decode and accept (with and
+//! without a key) with random and mutated bytes.
 
+use evtms_rt::auth::Key;
 use evtms_rt::protocol::{
-    Counters, DecodeError, Drop, EncodeError, FLAG_SAFE_STATE, HEADER_LEN, Header, MAGIC, MAX_DATAGRAM, MAX_SIGNALS,
-    Receiver, Sender, VERSION, decode_header, decode_values, encode,
+    Counters, DecodeError, Drop, EncodeError, FLAG_NEW_SESSION, FLAG_SAFE_STATE, FLAG_TAGGED, Frame, HEADER_LEN,
+    Header, MAGIC, MAX_DATAGRAM, MAX_SIGNALS, Receiver, SEQ_WINDOW, Sender, VERSION, decode_header, decode_values,
+    encode, encode_frame,
 };
 use proptest::prelude::*;
 
@@ -56,6 +59,7 @@ fn round_trip_preserves_header_and_value_bits() {
             flags: FLAG_SAFE_STATE,
             sender: 0xdead_beef,
             count: values.len() as u16,
+            session: 0,
             seq: u64::MAX - 1,
             time: 1234.5678
         }
@@ -87,7 +91,7 @@ fn round_trip_without_values_and_at_the_maximum() {
 
     let values: Vec<f64> = (0..MAX_SIGNALS).map(|i| i as f64 * 0.5 - 7.0).collect();
     let buf = datagram(3, 1, 0.001, 0, &values);
-    assert_eq!(buf.len(), MAX_DATAGRAM);
+    assert_eq!(buf.len(), MAX_DATAGRAM - evtms_rt::auth::TAG_LEN);
     let (h, out) = decode_all(&buf).unwrap();
     assert_eq!(usize::from(h.count), MAX_SIGNALS);
     assert_eq!(bits(&out), bits(&values));
@@ -95,27 +99,57 @@ fn round_trip_without_values_and_at_the_maximum() {
 
 #[test]
 fn header_fields_sit_at_the_documented_offsets() {
-    let buf = datagram(0x0403_0201, 0x0807_0605_0403_0201, 2.0, 0xa001, &[-2.0]);
+    let frame = Frame {
+        sender: 0x0403_0201,
+        session: 0x1817_1615_1413_1211,
+        seq: 0x0807_0605_0403_0201,
+        time: 2.0,
+        flags: 0xa001,
+    };
+    let mut buf = vec![0u8; MAX_DATAGRAM];
+    let n = encode_frame(&frame, &[-2.0], None, &mut buf).unwrap();
+    assert_eq!(n, 48);
     assert_eq!(&buf[0..4], &MAGIC);
     assert_eq!(&buf[0..4], b"EVTM");
-    assert_eq!(&buf[4..6], &[1, 0]);
+    assert_eq!(&buf[4..6], &[2, 0]);
     assert_eq!(&buf[6..8], &[0x01, 0xa0]);
     assert_eq!(&buf[8..12], &[1, 2, 3, 4]);
     assert_eq!(&buf[12..14], &[1, 0]);
     assert_eq!(&buf[14..16], &[0, 0]);
-    assert_eq!(&buf[16..24], &[1, 2, 3, 4, 5, 6, 7, 8]);
-    assert_eq!(&buf[24..32], &2.0f64.to_le_bytes());
-    assert_eq!(&buf[32..40], &(-2.0f64).to_le_bytes());
+    assert_eq!(&buf[16..24], &[0x11, 0x12, 0x13, 0x14, 0x15, 0x16, 0x17, 0x18]);
+    assert_eq!(&buf[24..32], &[1, 2, 3, 4, 5, 6, 7, 8]);
+    assert_eq!(&buf[32..40], &2.0f64.to_le_bytes());
+    assert_eq!(&buf[40..48], &(-2.0f64).to_le_bytes());
 }
 
-/// The hex dump in docs/xil-protocol.md, byte for byte.
+fn hex(doc: &str) -> Vec<u8> {
+    doc.split_whitespace().map(|b| u8::from_str_radix(b, 16).unwrap()).collect()
+}
+
+/// The hex dumps in docs/xil-protocol.md, byte for byte: untagged, and tagged with the key
+/// `0123456789abcdef` (the tag computed independently with Python's `hmac` module).
 #[test]
-fn hex_dump_in_the_docs_matches() {
-    let doc = "45 56 54 4d 01 00 00 00 02 00 00 00 02 00 00 00
-               7d 00 00 00 00 00 00 00 00 00 00 00 00 00 c0 3f
-               00 00 00 00 00 a8 72 40 00 00 00 00 00 10 5e c0";
-    let expected: Vec<u8> = doc.split_whitespace().map(|b| u8::from_str_radix(b, 16).unwrap()).collect();
-    assert_eq!(datagram(2, 125, 0.125, 0, &[298.5, -120.25]), expected);
+fn hex_dumps_in_the_docs_match() {
+    let body = "45 56 54 4d 02 00 00 00 02 00 00 00 02 00 00 00
+                01 00 00 00 00 00 00 00 7d 00 00 00 00 00 00 00
+                00 00 00 00 00 00 c0 3f 00 00 00 00 00 a8 72 40
+                00 00 00 00 00 10 5e c0";
+    let frame = Frame { sender: 2, session: 1, seq: 125, time: 0.125, flags: 0 };
+    let mut buf = vec![0u8; MAX_DATAGRAM];
+    let n = encode_frame(&frame, &[298.5, -120.25], None, &mut buf).unwrap();
+    assert_eq!(&buf[..n], hex(body));
+    let tagged = "45 56 54 4d 02 00 04 00 02 00 00 00 02 00 00 00
+                  01 00 00 00 00 00 00 00 7d 00 00 00 00 00 00 00
+                  00 00 00 00 00 00 c0 3f 00 00 00 00 00 a8 72 40
+                  00 00 00 00 00 10 5e c0 0a ba 5f 9d cf ee 40 c6
+                  3b b1 ff 4d 52 06 14 07 53 96 db 3e 37 c1 8b 85
+                  33 64 fc df e0 ab bb d4";
+    let key = Key::new(b"0123456789abcdef").unwrap();
+    let n = encode_frame(&frame, &[298.5, -120.25], Some(&key), &mut buf).unwrap();
+    assert_eq!(&buf[..n], hex(tagged));
+    let h = decode_header(&buf[..n]).unwrap();
+    assert!(h.tagged() && h.flags & FLAG_TAGGED != 0);
+    assert!(evtms_rt::protocol::verify_tag(&buf[..n], &h, &key));
 }
 
 #[test]
@@ -126,10 +160,10 @@ fn encode_checks_count_time_and_buffer() {
     for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         assert_eq!(encode(1, 0, t, 0, &[1.0], &mut buf), Err(EncodeError::NonFiniteTime));
     }
-    let mut small = [0xffu8; 47];
+    let mut small = [0xffu8; 55];
     assert_eq!(
         encode(1, 0, 0.0, 0, &[1.0, 2.0], &mut small),
-        Err(EncodeError::BufferTooSmall { needed: 48, available: 47 })
+        Err(EncodeError::BufferTooSmall { needed: 56, available: 55 })
     );
     assert!(small.iter().all(|&b| b == 0xff), "nothing written on error");
 }
@@ -137,8 +171,8 @@ fn encode_checks_count_time_and_buffer() {
 #[test]
 fn encode_leaves_the_rest_of_the_buffer_alone() {
     let mut buf = [0xaau8; 64];
-    assert_eq!(encode(1, 0, 0.0, 0, &[1.0], &mut buf), Ok(40));
-    assert!(buf[40..].iter().all(|&b| b == 0xaa));
+    assert_eq!(encode(1, 0, 0.0, 0, &[1.0], &mut buf), Ok(48));
+    assert!(buf[48..].iter().all(|&b| b == 0xaa));
 }
 
 // ---------------------------------------------------------------- malformed datagrams
@@ -176,7 +210,16 @@ fn more_bytes_than_declared_is_a_length_mismatch() {
 
 #[test]
 fn longer_than_max_datagram_is_oversized() {
-    let mut buf = datagram(7, 0, 0.0, 0, &[0.0; MAX_SIGNALS]);
+    let key = Key::new(&[3; 16]).unwrap();
+    let mut buf = vec![0u8; MAX_DATAGRAM];
+    let n = encode_frame(
+        &Frame { sender: 7, session: 0, seq: 0, time: 0.0, flags: 0 },
+        &[0.0; MAX_SIGNALS],
+        Some(&key),
+        &mut buf,
+    )
+    .unwrap();
+    assert_eq!(n, MAX_DATAGRAM);
     assert!(decode_header(&buf).is_ok());
     buf.push(0);
     assert_eq!(decode_header(&buf), Err(DecodeError::Oversized { len: MAX_DATAGRAM + 1 }));
@@ -195,7 +238,7 @@ fn bad_magic_is_rejected() {
 
 #[test]
 fn other_versions_are_rejected() {
-    for found in [0u16, 2, 0x0100, u16::MAX] {
+    for found in [0u16, 1, 3, 0x0200, u16::MAX] {
         let mut buf = valid();
         buf[4..6].copy_from_slice(&found.to_le_bytes());
         assert_eq!(decode_header(&buf), Err(DecodeError::BadVersion { found }));
@@ -215,17 +258,18 @@ fn count_above_max_signals_is_rejected() {
 fn non_finite_time_is_rejected() {
     for t in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, f64::from_bits(0x7ff0_0000_0000_0001)] {
         let mut buf = valid();
-        buf[24..32].copy_from_slice(&t.to_le_bytes());
+        buf[32..40].copy_from_slice(&t.to_le_bytes());
         assert_eq!(decode_header(&buf), Err(DecodeError::NonFiniteTime));
     }
 }
 
 #[test]
 fn undefined_flags_and_reserved_are_ignored() {
-    let mut buf = datagram(7, 0, 0.0, 0xfffe, &[1.0]);
+    // every bit but the safe state and the tag (which changes the length)
+    let mut buf = datagram(7, 0, 0.0, 0xfffa, &[1.0]);
     buf[14..16].copy_from_slice(&0xbeefu16.to_le_bytes());
     let h = decode_header(&buf).unwrap();
-    assert_eq!(h.flags, 0xfffe);
+    assert_eq!(h.flags, 0xfffa);
     assert!(!h.safe_state());
 }
 
@@ -294,9 +338,9 @@ fn receiver_sorts_decode_errors_into_counters() {
     let mut out = [0.0; 3];
     let good = valid();
     let mut bad_version = good.clone();
-    bad_version[4] = 2;
+    bad_version[4] = 1; // EVTM v1
     let mut bad_time = good.clone();
-    bad_time[24..32].copy_from_slice(&f64::NAN.to_le_bytes());
+    bad_time[32..40].copy_from_slice(&f64::NAN.to_le_bytes());
     assert_eq!(rx.accept(&[], &mut out), Err(Drop::Malformed));
     assert_eq!(rx.accept(&good[..20], &mut out), Err(Drop::Malformed));
     assert_eq!(rx.accept(&good[..good.len() - 8], &mut out), Err(Drop::Malformed));
@@ -329,7 +373,7 @@ fn receiver_drops_duplicates_and_out_of_order() {
 }
 
 #[test]
-fn receiver_accepts_a_gap_and_counts_the_lost() {
+fn receiver_accepts_a_gap_within_the_window_and_counts_the_lost() {
     let mut rx = Receiver::new(7, 1);
     let mut out = [0.0];
     // the first datagram may have any sequence number: the peer may have started before us
@@ -340,33 +384,85 @@ fn receiver_accepts_a_gap_and_counts_the_lost() {
     assert_eq!(rx.counters().lost, 3);
     // a late one of the gap is out of order (and stays counted as lost)
     assert_eq!(rx.accept(&datagram(7, 103, 0.0, 0, &[1.0]), &mut out), Err(Drop::OutOfOrder));
-    assert!(rx.accept(&datagram(7, u64::MAX, 0.0, 0, &[1.0]), &mut out).is_ok());
-    assert_eq!(rx.counters().lost, 3 + (u64::MAX - 105 - 1));
-    assert_eq!(rx.accept(&datagram(7, u64::MAX, 0.0, 0, &[1.0]), &mut out), Err(Drop::Duplicate));
+    // the edge of the window is accepted, one beyond it is not
+    assert!(rx.accept(&datagram(7, 105 + SEQ_WINDOW, 0.0, 0, &[1.0]), &mut out).is_ok());
+    assert_eq!(rx.counters().lost, 3 + SEQ_WINDOW - 1);
+    let last = 105 + SEQ_WINDOW;
+    assert_eq!(rx.accept(&datagram(7, last + SEQ_WINDOW + 1, 0.0, 0, &[1.0]), &mut out), Err(Drop::TooFarAhead));
+    assert_eq!(rx.accept(&datagram(7, u64::MAX, 0.0, 0, &[1.0]), &mut out), Err(Drop::TooFarAhead));
+    assert_eq!(rx.last_seq(), Some(last));
+    assert_eq!(rx.counters().too_far_ahead, 2);
     assert_balanced(rx.counters());
 }
 
 #[test]
-fn reset_forgets_the_sequence_and_keeps_the_counters() {
+fn a_long_outage_is_followed_after_a_run_of_consecutive_numbers() {
     let mut rx = Receiver::new(7, 1);
     let mut out = [0.0];
-    let mut tx = Sender::new(7);
+    assert!(rx.accept(&datagram(7, 0, 0.0, 0, &[1.0]), &mut out).is_ok());
+    // the peer was cut off for longer than the window: its numbers are far ahead, consecutive
+    let far = 10 * SEQ_WINDOW;
+    for i in 0..u64::from(evtms_rt::protocol::RESYNC_RUN) - 1 {
+        assert_eq!(rx.accept(&datagram(7, far + i, 0.0, 0, &[2.0]), &mut out), Err(Drop::TooFarAhead));
+    }
+    let h = rx.accept(&datagram(7, far + u64::from(evtms_rt::protocol::RESYNC_RUN) - 1, 0.0, 0, &[2.0]), &mut out);
+    assert!(h.is_ok(), "{h:?}");
+    assert_eq!((out[0], rx.counters().resyncs), (2.0, 1));
+    assert_balanced(rx.counters());
+}
+
+#[test]
+fn a_restart_needs_the_flag_and_a_newer_session() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [0.0];
     let mut buf = [0u8; MAX_DATAGRAM];
+    let mut old = Sender::with_session(7, 1000, None);
+    for _ in 0..3 {
+        let n = old.encode(0.0, 0, &[1.0], &mut buf).unwrap();
+        assert!(rx.accept(&buf[..n], &mut out).is_ok());
+    }
+    // an older session, even flagged as new (a replay of an earlier run): dropped
+    let mut older = Sender::with_session(7, 999, None);
+    let n = older.encode(0.0, 0, &[9.0], &mut buf).unwrap();
+    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::WrongSession));
+    // a newer session without the flag (a guess would follow it): dropped
+    let frame = Frame { sender: 7, session: 2000, seq: 0, time: 0.0, flags: 0 };
+    let n = encode_frame(&frame, &[9.0], None, &mut buf).unwrap();
+    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::WrongSession));
+    assert_eq!(out, [1.0]);
+    // the restarted peer: a fresh, larger session with the flag
+    let mut restarted = Sender::with_session(7, 2000, None);
+    let n = restarted.encode(0.0, 0, &[2.0], &mut buf).unwrap();
+    assert_eq!(decode_header(&buf[..n]).unwrap().flags & FLAG_NEW_SESSION, FLAG_NEW_SESSION);
+    assert_eq!(rx.accept(&buf[..n], &mut out).map(|h| (h.session, h.seq)), Ok((2000, 0)));
+    assert_eq!(out, [2.0]);
+    assert_eq!(rx.counters().restarts, 1);
+    // the old session's next datagram is now stale
+    let n = old.encode(0.0, 0, &[1.0], &mut buf).unwrap();
+    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::WrongSession));
+    assert_balanced(rx.counters());
+}
+
+#[test]
+fn reset_forgets_the_session_and_keeps_the_counters() {
+    let mut rx = Receiver::new(7, 1);
+    let mut out = [0.0];
+    let mut buf = [0u8; MAX_DATAGRAM];
+    let mut tx = Sender::with_session(7, 5, None);
     for _ in 0..3 {
         let n = tx.encode(0.0, 0, &[1.0], &mut buf).unwrap();
         assert!(rx.accept(&buf[..n], &mut out).is_ok());
     }
-    // the peer restarts: its sequence starts again at 0 and is dropped until reset
-    let mut tx = Sender::new(7);
-    let n = tx.encode(0.0, 0, &[2.0], &mut buf).unwrap();
-    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::OutOfOrder));
+    let mut other = Sender::with_session(7, 4, None);
+    let n = other.encode(0.0, 0, &[2.0], &mut buf).unwrap();
+    assert_eq!(rx.accept(&buf[..n], &mut out), Err(Drop::WrongSession));
     let before = *rx.counters();
     rx.reset();
-    assert_eq!(rx.last_seq(), None);
+    assert_eq!((rx.last_seq(), rx.session()), (None, None));
     assert_eq!(*rx.counters(), before);
     assert_eq!(rx.accept(&buf[..n], &mut out).map(|h| h.seq), Ok(0));
     assert_eq!(out, [2.0]);
-    assert_eq!(*rx.counters(), Counters { received: 5, accepted: 4, out_of_order: 1, ..Counters::default() });
+    assert_eq!(*rx.counters(), Counters { received: 5, accepted: 4, wrong_session: 1, ..Counters::default() });
 }
 
 #[test]
@@ -388,12 +484,24 @@ fn accept_with_a_wrong_output_length_panics_before_reading() {
 
 /// A valid datagram from one of a few senders with a few value counts.
 fn arb_valid() -> impl Strategy<Value = Vec<u8>> {
-    (0u32..3, 0u64..40, -1e3f64..1e3, any::<u16>(), prop::collection::vec(any::<u64>(), 0..5)).prop_map(
-        |(sender, seq, time, flags, raw)| {
-            let values: Vec<f64> = raw.into_iter().map(f64::from_bits).collect();
-            datagram(sender, seq, time, flags, &values)
-        },
+    (
+        0u32..3,
+        0u64..3,
+        prop_oneof![0u64..40, Just(SEQ_WINDOW * 3), Just(u64::MAX)],
+        -1e3f64..1e3,
+        any::<u16>(),
+        prop::collection::vec(any::<u64>(), 0..5),
+        any::<bool>(),
     )
+        .prop_map(|(sender, session, seq, time, flags, raw, keyed)| {
+            let values: Vec<f64> = raw.into_iter().map(f64::from_bits).collect();
+            let key = keyed.then(|| Key::new(&[sender as u8; 16]).unwrap());
+            let mut buf = vec![0u8; MAX_DATAGRAM];
+            let n =
+                encode_frame(&Frame { sender, session, seq, time, flags }, &values, key.as_ref(), &mut buf).unwrap();
+            buf.truncate(n);
+            buf
+        })
 }
 
 #[derive(Debug, Clone)]
@@ -411,7 +519,7 @@ fn arb_mutation() -> impl Strategy<Value = Mutation> {
         4 => (0usize..80, 1u8..=255).prop_map(|(at, mask)| Mutation::Flip { at, mask }),
         2 => (0usize..80).prop_map(|len| Mutation::Truncate { len }),
         1 => prop::collection::vec(any::<u8>(), 1..16).prop_map(|bytes| Mutation::Extend { bytes }),
-        2 => (prop::sample::select(vec![4usize, 6, 12, 14]), any::<u16>())
+        2 => (prop::sample::select(vec![4usize, 6, 12, 14, 16, 24]), any::<u16>())
             .prop_map(|(at, value)| Mutation::SetU16 { at, value }),
     ]
 }
@@ -449,7 +557,7 @@ fn exercise(rxs: &mut [(Receiver, Vec<f64>)], buf: &[u8]) {
             assert!(decode_values(buf, &h, &mut wrong).is_err());
         }
         Err(e) => {
-            let forged = Header { version: 1, flags: 0, sender: 0, count: 3, seq: 0, time: 0.0 };
+            let forged = Header { version: VERSION, flags: 0, sender: 0, count: 3, session: 0, seq: 0, time: 0.0 };
             let mut out = [0.0; 3];
             if buf.len() != HEADER_LEN + 24 {
                 assert!(decode_values(buf, &forged, &mut out).is_err());
@@ -463,7 +571,7 @@ fn exercise(rxs: &mut [(Receiver, Vec<f64>)], buf: &[u8]) {
             Ok(h) => {
                 assert_eq!(h.sender, rx.expected_sender());
                 assert_eq!(usize::from(h.count), rx.expected_count());
-                assert!(before.is_none_or(|last| h.seq > last));
+                assert!(before.is_none_or(|last| h.seq > last) || h.new_session());
                 assert_eq!(rx.last_seq(), Some(h.seq));
             }
             Err(_) => assert_eq!(rx.last_seq(), before),
@@ -477,6 +585,7 @@ fn receivers() -> Vec<(Receiver, Vec<f64>)> {
     for sender in 0..2 {
         for count in [0usize, 2, 4] {
             v.push((Receiver::new(sender, count), vec![0.0; count]));
+            v.push((Receiver::with_key(sender, count, Some(Key::new(&[sender as u8; 16]).unwrap())), vec![0.0; count]));
         }
     }
     v
@@ -504,6 +613,7 @@ proptest! {
         version_ok in any::<bool>(),
     ) {
         let mut buf = MAGIC.to_vec();
+        // v2 and a random rest: lengths, flags (the tag bit), counts all arbitrary
         if version_ok {
             buf.extend_from_slice(&VERSION.to_le_bytes());
         }
@@ -537,7 +647,7 @@ proptest! {
         let values: Vec<f64> = raw.iter().copied().map(f64::from_bits).collect();
         let buf = datagram(sender, seq, time, flags, &values);
         let (h, out) = decode_all(&buf).unwrap();
-        prop_assert_eq!((h.sender, h.seq, h.flags, usize::from(h.count)), (sender, seq, flags, values.len()));
+        prop_assert_eq!((h.sender, h.seq, h.flags, usize::from(h.count)), (sender, seq, flags & !FLAG_TAGGED, values.len()));
         prop_assert_eq!(h.time.to_bits(), time.to_bits());
         for (a, b) in out.iter().zip(&values) {
             if b.is_nan() {

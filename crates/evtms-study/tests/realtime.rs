@@ -26,7 +26,7 @@ fn setup(inputs: Vec<String>, timeout: f64) -> (evtms_core::tms::coupled::Couple
     let cols = evtms_core::system::Observed::output_names(&m);
     let pumps: Vec<String> = m.tms.net.pumps.iter().map(|p| p.name.clone()).collect();
     let cfg = SignalConfig {
-        link: LinkConfig { sender_id: 1, peer_id: 9, timeout, missing: Missing::Hold, send_every: 10 },
+        link: LinkConfig { sender_id: 1, peer_id: 9, timeout, missing: Missing::Hold, send_every: 10, key: None },
         inputs,
         outputs: vec!["motor_FL_body_c".into()],
     };
@@ -97,7 +97,7 @@ fn shipped_signals_files_resolve_against_b3() {
         ("bench-B3.toml", false, evtms_rt::signals::InputMode::Bench),
         ("cycle-B3.toml", true, evtms_rt::signals::InputMode::Cycle),
     ] {
-        let cfg = evtms_io::signals::load_signals(&dir.join(file)).unwrap();
+        let cfg = evtms_rt::signals_file::load_signals(&dir.join(file)).unwrap();
         let map = SignalMap::resolve(&cfg, &pumps, &cols, cycle).unwrap_or_else(|e| panic!("{file}: {e}"));
         assert_eq!(map.mode, mode, "{file}");
         assert_eq!(map.outputs.len(), cfg.outputs.len());

@@ -10,16 +10,24 @@ use evtms_core::units::kmh_to_ms;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
-use evtms_io::signals::load_signals;
 use evtms_io::vehicle::load_vehicle;
-use evtms_rt::link::{Consume, Link};
+use evtms_rt::host::{HostBaseline, check_host, host_baseline};
+use evtms_rt::link::{Consume, Link, check_addresses, exposure_warning};
 use evtms_rt::pace::Pace;
-use evtms_rt::runner::{RtOptions, RtReport, run_rt};
+use evtms_rt::runner::{RtOptions, RtReport, StopReason, run_rt};
 use evtms_rt::signals::{InputMode, SignalMap};
+use evtms_rt::signals_file::load_signals;
 use evtms_study::run::{build, build_with};
+use serde::Serialize;
+use std::io::Write;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
+
+/// Longest `--check-host-s` \[s\].
+const MAX_CHECK_HOST_S: f64 = 3600.0;
+/// Wake-up latency measured before a run, beside the step timing \[s\].
+const BASELINE_S: f64 = 1.0;
 
 /// Pacing of `evtms rt`.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -34,8 +42,8 @@ pub enum PaceArg {
 #[derive(clap::Args)]
 pub struct Args {
     /// Layout: a built-in name (A1 A2 B1 B2 B3) or a layout TOML file
-    #[arg(long, value_name = "NAME|FILE")]
-    layout: String,
+    #[arg(long, value_name = "NAME|FILE", required_unless_present = "check_host")]
+    layout: Option<String>,
     /// Driving cycle for the drive model (without it, the drive inputs come from --signals)
     #[arg(long, value_name = "NAME|FILE")]
     cycle: Option<String>,
@@ -48,9 +56,9 @@ pub struct Args {
     /// Pacing: against the wall clock, or unpaced for verification
     #[arg(long, value_enum, default_value = "realtime")]
     pace: PaceArg,
-    /// Local UDP address to bind (with --peer)
-    #[arg(long, default_value = "127.0.0.1:0", value_name = "ADDR:PORT")]
-    bind: SocketAddr,
+    /// Local UDP address to bind (with --peer; default 127.0.0.1:0, a free loopback port)
+    #[arg(long, value_name = "ADDR:PORT")]
+    bind: Option<SocketAddr>,
     /// The peer's UDP address: datagrams are sent there and accepted only from there
     #[arg(long, value_name = "ADDR:PORT")]
     peer: Option<SocketAddr>,
@@ -78,9 +86,49 @@ pub struct Args {
     /// Write report.json and timeseries.csv (1 Hz) to this directory
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Only report what decides real-time quality on this host (kernel preemption, isolated
+    /// cores, CPU governor, steal time, measured wake-up latency of a 1 ms loop); no model run
+    #[arg(long)]
+    check_host: bool,
+    /// How long --check-host measures the wake-up latency [s]
+    #[arg(long, default_value_t = 10.0, value_name = "S", allow_negative_numbers = true)]
+    check_host_s: f64,
+    /// Skip the 1 s wake-up latency baseline measured before a run (reported beside the step
+    /// timing, to tell a model overrun from a host that cannot keep time)
+    #[arg(long)]
+    no_host_baseline: bool,
+}
+
+/// The report of `evtms rt --json` and `report.json`: the run, and the host baseline measured
+/// before it.
+#[derive(Serialize)]
+struct Summary<'a> {
+    #[serde(flatten)]
+    run: &'a RtReport,
+    /// wake-up latency of this host measured before the run (`None`: skipped)
+    host_baseline: Option<&'a HostBaseline>,
+}
+
+fn check_host_only(a: &Args) -> Result<()> {
+    if !(a.check_host_s.is_finite() && a.check_host_s > 0.0 && a.check_host_s <= MAX_CHECK_HOST_S) {
+        return Err(
+            UsageError(format!("--check-host-s {}: must lie in (0, {MAX_CHECK_HOST_S}] s", a.check_host_s)).into()
+        );
+    }
+    let r = check_host(Duration::from_secs_f64(a.check_host_s));
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        print!("{}", r.to_text());
+    }
+    Ok(())
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if a.check_host {
+        return check_host_only(&a);
+    }
+    let layout_arg = a.layout.clone().unwrap_or_default();
     let cond = a.conditions.conditions()?;
     if !(a.step_ms.is_finite() && (0.1..=100.0).contains(&a.step_ms)) {
         return Err(UsageError(format!("--step-ms {}: must lie in 0.1…100 ms", a.step_ms)).into());
@@ -95,6 +143,15 @@ pub fn run(a: Args) -> Result<()> {
     if !(1..=1_000_000).contains(&a.jacobian_period) {
         return Err(UsageError(format!("--jacobian-period {}: must lie in 1…1000000 steps", a.jacobian_period)).into());
     }
+    match (&a.bind, &a.peer) {
+        (Some(b), None) => {
+            return Err(UsageError(format!("--bind {b} needs --peer ADDR:PORT (where the datagrams go)")).into());
+        }
+        (b, Some(p)) => {
+            check_addresses(b.unwrap_or(default_bind(p)), *p).map_err(UsageError)?;
+        }
+        _ => {}
+    }
     match (&a.peer, &a.signals) {
         (Some(_), None) => {
             return Err(UsageError("--peer needs --signals FILE (what the datagrams carry)".into()).into());
@@ -105,10 +162,10 @@ pub fn run(a: Args) -> Result<()> {
         }
         _ => {}
     }
-    let layout = load_layout(&a.layout, a.conditions.components.as_deref())?.layout;
+    let signals = a.signals.as_deref().map(load_signals).transpose().map_err(|e| UsageError(e.to_string()))?;
+    let layout = load_layout(&layout_arg, a.conditions.components.as_deref())?.layout;
     let vehicle = load_vehicle(a.conditions.vehicle.as_deref())?;
     let cycle = a.cycle.as_deref().map(load_cycle).transpose()?;
-    let signals = a.signals.as_deref().map(load_signals).transpose()?;
     // the model's output columns and pumps, for the names in the signals file
     let (probe, _) = build_with(&layout, None, Source::Held, 0.0, &cond);
     let columns = evtms_core::system::Observed::output_names(&probe);
@@ -127,10 +184,20 @@ pub fn run(a: Args) -> Result<()> {
         _ => build_with(&layout, None, Source::Held, 0.0, &cond),
     };
     let mut link = match (map, a.peer) {
-        (Some(m), Some(peer)) => Some(
-            Link::new(a.bind, peer, m, Consume::Latest)
-                .map_err(|e| UsageError(format!("--bind {}: cannot bind: {e}", a.bind)))?,
-        ),
+        (Some(m), Some(peer)) => {
+            let bind = a.bind.unwrap_or(default_bind(&peer));
+            let l = Link::new(bind, peer, m, Consume::Latest)
+                .map_err(|e| UsageError(format!("--bind {bind}: cannot bind: {e}")))?;
+            let bound = l.local_addr().unwrap_or(bind);
+            eprintln!(
+                "evtms: link bound to {bound}, peer {peer}, {}",
+                if l.keyed() { "datagrams authenticated (HMAC-SHA256)" } else { "no key" }
+            );
+            if let Some(w) = exposure_warning(bound, l.keyed()) {
+                eprintln!("evtms: {w}");
+            }
+            Some(l)
+        }
         _ => None,
     };
     let opts = RtOptions {
@@ -143,6 +210,7 @@ pub fn run(a: Args) -> Result<()> {
         jacobian_period: a.jacobian_period,
         spin: Duration::from_secs_f64(spin_us * 1e-6),
         sample_dt: Some(1.0),
+        stop_on_signal: true,
         ..RtOptions::default()
     };
     let dir = a.out.as_deref().map(out_dir).transpose()?;
@@ -150,27 +218,58 @@ pub fn run(a: Args) -> Result<()> {
         let granted = evtms_rt::pace::realtime_priority();
         eprintln!("evtms: real-time priority: {granted}");
     }
+    // SIGINT / SIGTERM from here on end the loop at the end of a period; what was measured
+    // is written whole
+    evtms_rt::stop::install();
+    let baseline = (!a.no_host_baseline).then(|| host_baseline(Duration::from_secs_f64(BASELINE_S)));
     let t0 = cycle.as_ref().map(|c| c.t_start()).unwrap_or(0.0);
     let edrive = Some(vehicle.edrive.clone());
     let r = vehicle.vehicle.wheel_radius_m;
     let report = match &dir {
         Some(d) => {
-            let mut csv = CsvSink::create(&d.join("timeseries.csv"), 1)?;
+            let csv_path = d.join("timeseries.csv");
+            let mut csv = CsvSink::create(&csv_path, 1)
+                .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", csv_path.display()))?;
             let rep = run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut csv)?;
-            write_json(&d.join("report.json"), &rep)?;
+            write_json(&d.join("report.json"), &Summary { run: &rep, host_baseline: baseline.as_ref() })?;
             rep
         }
         None => run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut evtms_solve::NullSink)?,
     };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        println!("{}", serde_json::to_string_pretty(&Summary { run: &report, host_baseline: baseline.as_ref() })?);
     } else {
-        print_human(&a.layout, &report);
+        print_human(&layout_arg, &report, baseline.as_ref());
     }
-    Ok(())
+    let _ = std::io::stdout().flush();
+    match report.stop_reason {
+        StopReason::Completed => Ok(()),
+        StopReason::Signal => {
+            let sig = report.signal.unwrap_or(libc::SIGINT);
+            eprintln!(
+                "evtms: stopped by signal {sig} after {} steps ({:.3} s simulated){}",
+                report.steps,
+                report.simulated_s,
+                dir.as_ref().map(|d| format!("; what was measured is in {}", d.display())).unwrap_or_default()
+            );
+            std::process::exit(i32::from(evtms_rt::stop::exit_code(sig)));
+        }
+        StopReason::FailedSteps => Err(anyhow::anyhow!(
+            "the model failed {} consecutive steps at t = {:.3} s ({} failed in all): the run was stopped{}",
+            report.failed_run_max,
+            t0 + report.simulated_s,
+            report.failed_steps,
+            dir.as_ref().map(|d| format!("; what was measured is in {}", d.display())).unwrap_or_default()
+        )),
+    }
 }
 
-fn print_human(layout: &str, r: &RtReport) {
+/// The loopback address of the peer's family, any free port.
+fn default_bind(peer: &SocketAddr) -> SocketAddr {
+    if peer.is_ipv4() { "127.0.0.1:0".parse().expect("address") } else { "[::1]:0".parse().expect("address") }
+}
+
+fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) {
     let t = &r.timing;
     println!(
         "layout {layout}, inputs: {}, {} states: {:.1} s simulated in {:.2} s wall (pace {}), step {} ms",
@@ -196,19 +295,35 @@ fn print_human(layout: &str, r: &RtReport) {
             t.jitter_p99_us, t.jitter_max_us, t.overruns, t.overrun_run_max
         );
     }
+    if let Some(b) = baseline {
+        let w = &b.wakeup;
+        println!(
+            "  host baseline    wake-up latency p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {:.1} s ({}{})",
+            w.p50_us,
+            w.p99_us,
+            w.max_us,
+            w.duration_s,
+            b.preemption,
+            w.steal_pct.map(|p| format!(", steal {p:.2} %")).unwrap_or_default()
+        );
+    }
     println!("  steps            {} ({} failed), {} Jacobian refreshes", r.steps, r.failed_steps, r.jacobians);
     if let Some(l) = &r.link {
         println!(
-            "  link             sent {}, received {} (accepted {}), dropped: malformed {}, wrong sender {}, wrong peer {}, duplicates {}, out of order {}, lost {}; timeouts {}, {:.2} s in safe state",
+            "  link             sent {}, received {} (accepted {}), dropped: malformed {}, wrong sender {}, wrong peer {}, failed authentication {}, wrong session {}, duplicates {}, out of order {}, too far ahead {}, lost {}; {} input values refused; timeouts {}, {:.2} s in safe state",
             l.sent,
             l.rx.received,
             l.rx.accepted,
             l.rx.malformed + l.rx.oversized + l.rx.wrong_version + l.rx.wrong_count,
             l.rx.wrong_sender,
             l.wrong_peer,
+            l.rx.auth_failed,
+            l.rx.wrong_session,
             l.rx.duplicates,
             l.rx.out_of_order,
+            l.rx.too_far_ahead,
             l.rx.lost,
+            l.rejected_values,
             l.timeouts,
             l.safe_state_s
         );

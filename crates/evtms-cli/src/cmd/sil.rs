@@ -5,26 +5,17 @@
 use super::conditions::ConditionArgs;
 use crate::UsageError;
 use crate::output::{ScratchDir, out_dir, write_json};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use evtms_core::powertrain::CycleDrive;
-use evtms_core::system::Observed;
 use evtms_core::tms::coupled::Source;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
 use evtms_io::vehicle::load_vehicle;
-use evtms_rt::pace::Pace;
-use evtms_rt::runner::{RtOptions, run_rt};
-use evtms_rt::sil::{Shim, ShimOptions, ShimReport, drive_link, run_drive_node, tms_link};
-use evtms_solve::MemorySink;
+use evtms_rt::sil_study::{NodeCommand, SilStudy, drive_node, run_study, tms_node};
 use evtms_study::run::{build, build_with};
-use serde::Serialize;
 use std::net::SocketAddr;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::path::PathBuf;
 
 /// Split software-in-the-loop: drive and TMS as two processes over UDP, against the monolithic model
 #[derive(clap::Args)]
@@ -84,36 +75,7 @@ pub struct NodeArgs {
     out: PathBuf,
 }
 
-/// How long a node waits for a silent peer before its safe state (wall clock) [s].
-const NODE_TIMEOUT_S: f64 = 5.0;
-/// Lockstep retransmission after this silence.
-const RETRANSMIT: Duration = Duration::from_millis(2);
-
-#[derive(Serialize)]
-struct Comparison {
-    layout: String,
-    cycle: String,
-    step_ms: f64,
-    simulated_s: f64,
-    latency_ms: f64,
-    loss_pct: f64,
-    /// largest |split − monolithic| over every component temperature and sample [K]
-    temp_diff_max_k: f64,
-    /// where it is
-    temp_diff_column: String,
-    temp_diff_time_s: f64,
-    /// pump energy of split and monolithic [kJ]
-    pump_energy_split_kj: f64,
-    pump_energy_monolithic_kj: f64,
-    pump_energy_diff_pct: f64,
-    shim: ShimReport,
-    drive: serde_json::Value,
-    tms: serde_json::Value,
-    wall_s: f64,
-}
-
 pub fn run(a: Args) -> Result<()> {
-    let start = Instant::now();
     let cond = a.conditions.conditions()?;
     if !(a.step_ms.is_finite() && (0.1..=100.0).contains(&a.step_ms)) {
         return Err(UsageError(format!("--step-ms {}: must lie in 0.1…100 ms", a.step_ms)).into());
@@ -149,75 +111,24 @@ pub fn run(a: Args) -> Result<()> {
     };
     // without --out the node files are scratch: removed however the run ends
     let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
-    // the reference: the monolithic model with the same fixed step
-    let h = a.step_ms * 1e-3;
+    // the reference: the monolithic model with the same fixed step; then the two nodes
     let (mut mono, mut xm) = build(&layout, &vehicle, &cycle, &cond);
-    let opts = RtOptions { step: h, duration, pace: Pace::Fast, sample_dt: Some(1.0), ..RtOptions::default() };
-    let mut reference = MemorySink::default();
-    run_rt(&mut mono, &mut xm, cycle.t_start(), None, None, vehicle.vehicle.wheel_radius_m, &opts, &mut reference)?;
-    // the shim and the two processes
-    let shim = Shim::bind().context("binding the shim on loopback")?;
-    let (drive_addr, tms_addr) = (shim.drive_addr()?, shim.tms_addr()?);
-    let stop = Arc::new(AtomicBool::new(false));
-    let shim_opts =
-        ShimOptions { latency: a.latency_ms * 1e-3, loss: a.loss_pct / 100.0, seed: a.seed, simulated_time: true };
-    let stop2 = Arc::clone(&stop);
-    let shim_thread = std::thread::spawn(move || shim.run(shim_opts, stop2));
-    let exe = std::env::current_exe().context("finding the evtms executable")?;
-    let spawn = |role: &str, addr: SocketAddr| -> Result<std::process::Child> {
-        let mut c = Command::new(&exe);
-        c.arg("sil-node").args([
-            "--role",
-            role,
-            "--shim",
-            &addr.to_string(),
-            "--layout",
-            &a.layout,
-            "--cycle",
-            &a.cycle,
-        ]);
-        c.args(["--step-ms", &a.step_ms.to_string(), "--duration-s", &duration.to_string()]);
-        c.args(["--out", &dir.join(role).display().to_string()]);
-        c.args(a.conditions.to_args());
-        c.stdout(Stdio::null()).stderr(Stdio::piped());
-        c.spawn().with_context(|| format!("starting the {role} process"))
-    };
-    let drive = spawn("drive", drive_addr)?;
-    let tms = spawn("tms", tms_addr)?;
-    let (d_out, t_out) = (drive.wait_with_output()?, tms.wait_with_output()?);
-    stop.store(true, Ordering::Relaxed);
-    let shim_report = shim_thread.join().map_err(|_| anyhow::anyhow!("the shim thread panicked"))?;
-    for (role, o) in [("drive", &d_out), ("tms", &t_out)] {
-        if !o.status.success() {
-            bail!("the {role} process failed: {}", String::from_utf8_lossy(&o.stderr).trim());
-        }
-    }
-    let read_json = |p: PathBuf| -> Result<serde_json::Value> {
-        let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-        Ok(serde_json::from_str(&text)?)
-    };
-    let drive_rep = read_json(dir.join("drive").join("report.json"))?;
-    let tms_rep = read_json(dir.join("tms").join("report.json"))?;
-    let split = read_csv(&dir.join("tms").join("timeseries.csv"))?;
-    let cmp = compare(&reference, &split);
-    let c = Comparison {
+    let study = SilStudy {
         layout: layout.name.clone(),
         cycle: cycle.name().to_string(),
         step_ms: a.step_ms,
-        simulated_s: duration,
+        duration_s: duration,
+        t_start: cycle.t_start(),
         latency_ms: a.latency_ms,
         loss_pct: a.loss_pct,
-        temp_diff_max_k: cmp.0,
-        temp_diff_column: cmp.1,
-        temp_diff_time_s: cmp.2,
-        pump_energy_split_kj: cmp.3,
-        pump_energy_monolithic_kj: cmp.4,
-        pump_energy_diff_pct: 100.0 * (cmp.3 / cmp.4 - 1.0),
-        shim: shim_report,
-        drive: drive_rep,
-        tms: tms_rep,
-        wall_s: start.elapsed().as_secs_f64(),
+        seed: a.seed,
     };
+    let mut args: Vec<String> = ["sil-node", "--layout", &a.layout, "--cycle", &a.cycle].map(String::from).to_vec();
+    args.extend(["--step-ms".into(), a.step_ms.to_string(), "--duration-s".into(), duration.to_string()]);
+    args.extend(a.conditions.to_args());
+    let node = NodeCommand { program: std::env::current_exe().context("finding the evtms executable")?, args };
+    let c = run_study(&study, &mut mono, &mut xm, vehicle.vehicle.wheel_radius_m, &node, &dir)?;
+    let shim_report = c.shim;
     write_json(&dir.join("comparison.json"), &c)?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&c)?);
@@ -260,46 +171,6 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-/// The CSV time series of a node.
-fn read_csv(path: &Path) -> Result<MemorySink> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut lines = text.lines();
-    let columns: Vec<String> = lines.next().unwrap_or_default().split(',').map(String::from).collect();
-    let mut rows = Vec::new();
-    for l in lines {
-        rows.push(l.split(',').map(|v| v.parse::<f64>().unwrap_or(f64::NAN)).collect());
-    }
-    Ok(MemorySink { columns, rows })
-}
-
-/// Largest temperature difference (value, column, time) and the pump energies (split,
-/// monolithic) from the 1 Hz pump power.
-fn compare(reference: &MemorySink, split: &MemorySink) -> (f64, String, f64, f64, f64) {
-    let mut worst = (0.0, String::new(), f64::NAN);
-    let t_ref = reference.col("time_s").unwrap_or(0);
-    let t_split = split.col("time_s").unwrap_or(0);
-    for (ci, name) in split.columns.iter().enumerate() {
-        if !name.ends_with("_c") || name == "ambient_c" {
-            continue;
-        }
-        let Some(cr) = reference.col(name) else { continue };
-        for (rs, rr) in split.rows.iter().zip(&reference.rows) {
-            if (rs[t_split] - rr[t_ref]).abs() > 1e-6 {
-                continue;
-            }
-            let d = (rs[ci] - rr[cr]).abs();
-            if d > worst.0 || d.is_nan() {
-                worst = (d, name.clone(), rs[t_split]);
-            }
-        }
-    }
-    let energy = |m: &MemorySink| -> f64 {
-        let (Some(t), Some(p)) = (m.col("time_s"), m.col("pump_power_w")) else { return f64::NAN };
-        m.rows.windows(2).map(|w| 0.5 * (w[0][p] + w[1][p]) * (w[1][t] - w[0][t])).sum::<f64>() * 1e-3
-    };
-    (worst.0, worst.1, worst.2, energy(split), energy(reference))
-}
-
 /// Runs one node (the `evtms sil-node` subcommand).
 pub fn run_node(a: NodeArgs) -> Result<()> {
     let cond = a.conditions.conditions()?;
@@ -311,28 +182,13 @@ pub fn run_node(a: NodeArgs) -> Result<()> {
     match a.role.as_str() {
         "drive" => {
             let mut drive = CycleDrive::new(vehicle.drive_model(), cycle);
-            let columns = drive.output_names();
-            let mut link = drive_link(a.shim, NODE_TIMEOUT_S, &columns)?;
-            let rep = run_drive_node(&mut drive, &mut link, h, a.duration_s, RETRANSMIT)?;
+            let rep = drive_node(&mut drive, a.shim, h, a.duration_s)?;
             write_json(&dir.join("report.json"), &rep)?;
         }
         "tms" => {
             let (mut m, mut x) = build_with(&layout, None, Source::Held, 0.0, &cond);
-            let columns = m.output_names();
-            let pumps: Vec<String> = m.tms.net.pumps.iter().map(|p| p.name.clone()).collect();
-            let mut link = tms_link(a.shim, NODE_TIMEOUT_S, &pumps, &columns)?;
-            let opts = RtOptions {
-                step: h,
-                duration: a.duration_s,
-                pace: Pace::Fast,
-                sample_dt: Some(1.0),
-                lockstep: Some(0.0),
-                retransmit: RETRANSMIT,
-                ..RtOptions::default()
-            };
             let mut csv = CsvSink::create(&dir.join("timeseries.csv"), 1)?;
-            let rep = run_rt(&mut m, &mut x, cycle.t_start(), Some(&mut link), None, 0.0, &opts, &mut csv)?;
-            evtms_rt::sil::linger(&mut link, Duration::from_millis(50));
+            let rep = tms_node(&mut m, &mut x, cycle.t_start(), a.shim, h, a.duration_s, &mut csv)?;
             write_json(&dir.join("report.json"), &rep)?;
         }
         other => return Err(UsageError(format!("--role {other}: `drive` or `tms`")).into()),
