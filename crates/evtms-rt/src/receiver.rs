@@ -138,7 +138,10 @@ impl Counters {
 /// - in the current session, sequence numbers in `last + 1 ..= last + SEQ_WINDOW` (gaps are
 ///   counted in `lost`), or [`RESYNC_RUN`] consecutive ones beyond that window;
 /// - a new session only when its datagram carries `FLAG_NEW_SESSION`, a session id larger
-///   than the current one and a sequence number below [`SEQ_WINDOW`].
+///   than the current one and a sequence number below [`SEQ_WINDOW`]; or, while the start of
+///   the current session has not been seen (the receiver locked onto a session already under
+///   way, which may have been a replayed recording), any larger session id: a recording can
+///   only hold sessions older than the peer's current one.
 ///
 /// With a key, every datagram must carry a valid HMAC-SHA256 tag, checked before any of the
 /// rules above looks at it.
@@ -149,6 +152,8 @@ pub struct Receiver {
     key: Option<Key>,
     session: Option<u64>,
     last_seq: Option<u64>,
+    /// whether the current session's start (a datagram flagged as a new session) was accepted
+    start_seen: bool,
     /// last sequence number seen beyond the window, and how many consecutive ones led to it
     ahead: Option<(u64, u32)>,
     counters: Counters,
@@ -176,6 +181,7 @@ impl Receiver {
             key,
             session: None,
             last_seq: None,
+            start_seen: false,
             ahead: None,
             counters: Counters::default(),
         }
@@ -221,6 +227,10 @@ impl Receiver {
         self.counters.resyncs += u64::from(resync);
         // an accepted datagram ends any run beyond the window
         self.ahead = None;
+        if self.session != Some(header.session) {
+            self.start_seen = false;
+        }
+        self.start_seen |= header.new_session() && header.seq < SEQ_WINDOW;
         self.session = Some(header.session);
         self.last_seq = Some(header.seq);
         Ok(header)
@@ -233,8 +243,9 @@ impl Receiver {
             return Ok((0, false, false));
         };
         if h.session != session {
-            return if h.new_session() && h.session > session && h.seq < SEQ_WINDOW {
-                Ok((h.seq, true, false))
+            let announced = h.new_session() && h.seq < SEQ_WINDOW;
+            return if h.session > session && (announced || !self.start_seen) {
+                Ok((if announced { h.seq } else { 0 }, true, false))
             } else {
                 Err(Drop::WrongSession)
             };
@@ -267,6 +278,7 @@ impl Receiver {
     pub fn reset(&mut self) {
         self.session = None;
         self.last_seq = None;
+        self.start_seen = false;
         self.ahead = None;
     }
 

@@ -444,6 +444,33 @@ fn a_restart_needs_the_flag_and_a_newer_session() {
 }
 
 #[test]
+fn a_replayed_recording_taken_at_start_gives_way_to_the_live_peer() {
+    let key = Key::new(&[5u8; 24]).unwrap();
+    let mut rx = Receiver::with_key(7, 1, Some(key.clone()));
+    let mut out = [0.0];
+    let at = |session, seq, v: f64| {
+        let mut b = vec![0u8; MAX_DATAGRAM];
+        let n =
+            encode_frame(&Frame { sender: 7, session, seq, time: 0.0, flags: 0 }, &[v], Some(&key), &mut b).unwrap();
+        b.truncate(n);
+        b
+    };
+    // we start while an attacker replays a recording of the peer's run of yesterday (session
+    // 5, under way): nothing tells it from the live peer yet
+    assert!(rx.accept(&at(5, 9000, 1.0), &mut out).is_ok());
+    assert!(rx.accept(&at(5, 9001, 1.0), &mut out).is_ok());
+    // the live peer (session 9, under way, no new-session flag any more): a newer session than
+    // any recording can hold, so it takes over
+    assert!(rx.accept(&at(9, 70_000, 2.0), &mut out).is_ok());
+    assert_eq!(out, [2.0]);
+    // the recording goes on: dropped, while the live peer's stream continues
+    assert_eq!(rx.accept(&at(5, 9002, 1.0), &mut out), Err(Drop::WrongSession));
+    assert!(rx.accept(&at(9, 70_001, 2.0), &mut out).is_ok());
+    assert_eq!(rx.counters().restarts, 1);
+    assert_balanced(rx.counters());
+}
+
+#[test]
 fn reset_forgets_the_session_and_keeps_the_counters() {
     let mut rx = Receiver::new(7, 1);
     let mut out = [0.0];
@@ -567,14 +594,20 @@ fn exercise(rxs: &mut [(Receiver, Vec<f64>)], buf: &[u8]) {
     }
     for (rx, out) in rxs.iter_mut() {
         let before = rx.last_seq();
+        let session = rx.session();
         match rx.accept(buf, out) {
             Ok(h) => {
                 assert_eq!(h.sender, rx.expected_sender());
                 assert_eq!(usize::from(h.count), rx.expected_count());
-                assert!(before.is_none_or(|last| h.seq > last) || h.new_session());
+                // within a session numbers only grow; a new session only a larger id
+                match session {
+                    Some(s) if s == h.session => assert!(before.is_none_or(|last| h.seq > last)),
+                    Some(s) => assert!(h.session > s),
+                    None => {}
+                }
                 assert_eq!(rx.last_seq(), Some(h.seq));
             }
-            Err(_) => assert_eq!(rx.last_seq(), before),
+            Err(_) => assert_eq!((rx.last_seq(), rx.session()), (before, session)),
         }
         assert_balanced(rx.counters());
     }
