@@ -360,7 +360,7 @@ pub fn run_rt(
     if steps_taken < n_steps {
         // the last state reached, for the report and a last sample
         model.observe(t0 + steps_taken as f64 * h, x, &mut out);
-        if sample_every.is_some() && steps_taken % sample_every.unwrap_or(1) != 0 {
+        if sample_every.is_some_and(|e| !steps_taken.is_multiple_of(e)) {
             samples.extend_from_slice(&out);
             samples.push(failed_since_sample as f64);
         }
