@@ -50,6 +50,24 @@ fn finish(mut child: Child, mut err: BufReader<std::process::ChildStderr>) -> (O
     (status.code(), v, rest)
 }
 
+/// `evtms rt --layout B3 --peer P --signals FILE --duration-s S --json --no-host-baseline`
+/// and `extra`, with a socket of the test as the peer P; returns it, the child, the address
+/// the child bound and its stderr.
+fn rt_with_peer(
+    signals: &str,
+    duration_s: &str,
+    extra: &[&str],
+) -> (UdpSocket, Child, SocketAddr, BufReader<std::process::ChildStderr>) {
+    let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let p = peer.local_addr().unwrap().to_string();
+    let mut args = vec!["rt", "--layout", "B3", "--peer", &p, "--signals", signals, "--duration-s", duration_s];
+    args.extend(["--json", "--no-host-baseline"]);
+    args.extend(extra);
+    let mut child = spawn(&args);
+    let (to, err) = bound(&mut child);
+    (peer, child, to, err)
+}
+
 /// Sends `n` datagrams of `values` from `socket` to `to`, one a millisecond.
 fn stream(socket: &UdpSocket, tx: &mut Sender, to: SocketAddr, n: usize, values: &[f64]) {
     let mut buf = [0u8; MAX_DATAGRAM];
@@ -103,27 +121,12 @@ fn rt_link_arguments_are_checked_before_anything_runs() {
 fn the_bound_address_is_printed_and_in_the_json() {
     let d = tmp_dir("rt-link-bound");
     let heat = write(&d, "heat.toml", HEAT_INPUTS);
-    let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let p = peer.local_addr().unwrap().to_string();
-    let mut child = spawn(&[
-        "rt",
-        "--layout",
-        "B3",
-        "--peer",
-        &p,
-        "--signals",
-        &heat,
-        "--duration-s",
-        "0.2",
-        "--json",
-        "--no-host-baseline",
-    ]);
-    let (addr, err) = bound(&mut child);
+    let (peer, child, addr, err) = rt_with_peer(&heat, "0.2", &[]);
     assert!(addr.ip().is_loopback() && addr.port() != 0, "{addr}");
     let (code, v, rest) = finish(child, err);
     assert_eq!(code, Some(0), "{rest}");
     assert_eq!(v["link"]["bound"], addr.to_string());
-    assert_eq!(v["link"]["peer"], p);
+    assert_eq!(v["link"]["peer"], peer.local_addr().unwrap().to_string());
     assert_eq!(v["link"]["authenticated"], false);
     assert!(v["host_baseline"].is_null());
     // loopback without a key: no warning
@@ -164,22 +167,7 @@ fn a_keyed_link_takes_the_peer_and_drops_a_spoofer() {
     let key_bytes = b"a pre-shared key of the two labs";
     std::fs::write(d.join("link.key"), key_bytes).unwrap();
     let sig = write(&d, "keyed.toml", &format!("{HEAT_INPUTS}[link]\npeer_id = 2\nkey_file = \"link.key\"\n"));
-    let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let p = peer.local_addr().unwrap().to_string();
-    let mut child = spawn(&[
-        "rt",
-        "--layout",
-        "B3",
-        "--peer",
-        &p,
-        "--signals",
-        &sig,
-        "--duration-s",
-        "1.5",
-        "--json",
-        "--no-host-baseline",
-    ]);
-    let (to, err) = bound(&mut child);
+    let (peer, child, to, err) = rt_with_peer(&sig, "1.5", &[]);
     let key = Key::new(key_bytes).unwrap();
     let mut tx = Sender::with_session(2, 10, Some(key));
     let heat = [800.0, 800.0, 800.0, 800.0, 200.0, 200.0, 200.0, 200.0, 50.0];
@@ -209,22 +197,7 @@ fn a_peer_sending_nan_or_huge_values_is_counted_and_a_failing_model_ends_the_run
     let d = tmp_dir("rt-link-values");
     let heat = write(&d, "heat.toml", &format!("{HEAT_INPUTS}[link]\npeer_id = 2\n"));
     // NaN and infinite heat and speed: refused and counted, the model runs on
-    let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
-    let p = peer.local_addr().unwrap().to_string();
-    let mut child = spawn(&[
-        "rt",
-        "--layout",
-        "B3",
-        "--peer",
-        &p,
-        "--signals",
-        &heat,
-        "--duration-s",
-        "1",
-        "--json",
-        "--no-host-baseline",
-    ]);
-    let (to, err) = bound(&mut child);
+    let (peer, child, to, err) = rt_with_peer(&heat, "1", &[]);
     let mut tx = Sender::with_session(2, 1, None);
     let mut v = [f64::NAN; 9];
     v[8] = f64::INFINITY;
@@ -238,22 +211,7 @@ fn a_peer_sending_nan_or_huge_values_is_counted_and_a_failing_model_ends_the_run
     // heat of 1e308 W (finite, so taken up until the common range policy): the steps fail, the
     // failures are flagged in the rows, and the run ends with a non-zero status
     let out = d.join("huge");
-    let mut child = spawn(&[
-        "rt",
-        "--layout",
-        "B3",
-        "--peer",
-        &p,
-        "--signals",
-        &heat,
-        "--duration-s",
-        "2",
-        "--json",
-        "--no-host-baseline",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let (to, err) = bound(&mut child);
+    let (peer, child, to, err) = rt_with_peer(&heat, "2", &["--out", out.to_str().unwrap()]);
     let mut tx = Sender::with_session(2, 2, None);
     stream(&peer, &mut tx, to, 300, &[1e308; 9]);
     let (code, rep, rest) = finish(child, err);
