@@ -183,6 +183,8 @@ pub fn run(a: Args) -> Result<()> {
         (InputMode::Torque, _) => build_with(&layout, Some(&vehicle), Source::DriveHeld, kmh_to_ms(0.0), &cond),
         _ => build_with(&layout, None, Source::Held, 0.0, &cond),
     };
+    // the host baseline before the link is bound: the peer's datagrams do not pile up meanwhile
+    let baseline = (!a.no_host_baseline).then(|| host_baseline(Duration::from_secs_f64(BASELINE_S)));
     let mut link = match (map, a.peer) {
         (Some(m), Some(peer)) => {
             let bind = a.bind.unwrap_or(default_bind(&peer));
@@ -221,7 +223,6 @@ pub fn run(a: Args) -> Result<()> {
     // SIGINT / SIGTERM from here on end the loop at the end of a period; what was measured
     // is written whole
     evtms_rt::stop::install();
-    let baseline = (!a.no_host_baseline).then(|| host_baseline(Duration::from_secs_f64(BASELINE_S)));
     let t0 = cycle.as_ref().map(|c| c.t_start()).unwrap_or(0.0);
     let edrive = Some(vehicle.edrive.clone());
     let r = vehicle.vehicle.wheel_radius_m;
