@@ -107,6 +107,8 @@ fn rt_link_arguments_are_checked_before_anything_runs() {
             vec!["rt", "--layout", "B3", "--peer", "127.0.0.1:47000", "--signals", &no_key],
             vec![&no_key, "key_file", "absent.key"],
         ),
+        // the default bind is loopback: it cannot reach a peer on another host
+        (vec!["rt", "--layout", "B3", "--peer", "192.0.2.7:47000", "--signals", &heat], vec!["--bind", "loopback"]),
         (vec!["rt", "--check-host", "--check-host-s", "-1"], vec!["--check-host-s"]),
         (vec!["rt", "--check-host", "--check-host-s", "1e9"], vec!["--check-host-s"]),
     ];

@@ -31,6 +31,11 @@ pub fn check_addresses(bind: SocketAddr, peer: SocketAddr) -> Result<(), String>
     if peer.ip().is_unspecified() {
         return Err(format!("--peer {peer}: {} is not a destination; give the peer's address", peer.ip()));
     }
+    if bind.ip().is_loopback() && !peer.ip().is_loopback() {
+        return Err(format!(
+            "--bind {bind} is a loopback address but --peer {peer} is not: datagrams could not leave this host; bind the address of the interface towards the peer"
+        ));
+    }
     if bind.is_ipv4() != peer.is_ipv4() {
         let fam = |a: &SocketAddr| if a.is_ipv4() { "IPv4" } else { "IPv6" };
         return Err(format!(

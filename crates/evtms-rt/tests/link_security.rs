@@ -201,6 +201,8 @@ fn addresses_are_checked_and_exposure_is_warned_about() {
     assert!(check_addresses(a("127.0.0.1:0"), a("[::1]:9")).unwrap_err().contains("IPv4"));
     assert!(check_addresses(a("0.0.0.0:0"), a("0.0.0.0:9")).is_err());
     assert!(check_addresses(a("0.0.0.0:47000"), a("10.0.0.2:47000")).is_ok());
+    assert!(check_addresses(a("10.0.0.1:47000"), a("10.0.0.2:47000")).is_ok());
+    assert!(check_addresses(a("127.0.0.1:0"), a("10.0.0.2:47000")).unwrap_err().contains("loopback"));
     let w = exposure_warning(a("0.0.0.0:47000"), false).unwrap();
     assert!(w.contains("inject") && w.contains("key_file"), "{w}");
     assert!(exposure_warning(a("0.0.0.0:47000"), true).is_none());
