@@ -34,6 +34,7 @@ pub mod fluid;
 pub mod hydraulic;
 pub mod interp;
 pub mod powertrain;
+pub mod schema;
 pub mod system;
 pub mod thermal;
 pub mod tms;
