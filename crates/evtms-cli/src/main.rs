@@ -4,7 +4,26 @@
 //! prints or writes their results. Errors about user input (files, arguments) exit with
 //! code 2 and one line naming the file, line or key; other failures exit with code 1.
 
+/// `println!` that returns an error (exit code 1, naming stdout) instead of panicking when
+/// stdout is full or broken.
+macro_rules! outln {
+    () => {
+        $crate::output::print_fmt(format_args!("\n"))?
+    };
+    ($($t:tt)*) => {
+        $crate::output::print_fmt(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+
+/// `print!`, checked like [`outln!`].
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::output::print_fmt(format_args!($($t)*))?
+    };
+}
+
 mod cmd;
+mod interrupt;
 mod output;
 
 use clap::{Parser, Subcommand};
@@ -61,6 +80,12 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
+    // `evtms rt` and `sil` stop gracefully on SIGINT/SIGTERM by themselves; every other
+    // command removes what it was writing (see `interrupt`)
+    if !matches!(cli.command, Command::Rt(_) | Command::Sil(_) | Command::SilNode(_)) {
+        interrupt::install();
+    }
+    stdout_panics_are_errors();
     let result = match cli.command {
         Command::Run(a) => cmd::run::run(a),
         Command::Rt(a) => cmd::rt::run(a),
@@ -83,4 +108,19 @@ fn main() -> ExitCode {
             if usage { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }
+}
+
+/// A `println!` left on a full or broken stdout (outside the commands that print through
+/// [`outln!`]) ends with one line naming stdout and exit code 1, not a panic.
+fn stdout_panics_are_errors() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let p = info.payload();
+        let msg = p.downcast_ref::<String>().map(String::as_str).or_else(|| p.downcast_ref::<&str>().copied());
+        if let Some(rest) = msg.and_then(|m| m.strip_prefix("failed printing to stdout")) {
+            eprintln!("evtms: error: stdout: cannot write{rest}");
+            std::process::exit(1);
+        }
+        default(info)
+    }));
 }

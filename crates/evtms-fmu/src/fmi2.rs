@@ -172,14 +172,14 @@ pub unsafe extern "C" fn fmi2Instantiate(
     };
     let built = guarded(|| Setup::load(&uri_to_path(&loc)).and_then(|s| Instance::new(s, &guid)));
     match built {
-        Ok(Ok(inst)) => Box::into_raw(Box::new(Component {
+        Ok(Ok(inst)) => crate::guard::register(Component {
             magic: MAGIC,
             name: cname.clone(),
             logger,
             env,
             logging_on: loggingOn != 0,
             inst,
-        })) as fmi2Component,
+        }),
         Ok(Err(e)) => fail(&format!("fmi2Instantiate: {e}")),
         Err(p) => fail(&format!("fmi2Instantiate: {p}")),
     }

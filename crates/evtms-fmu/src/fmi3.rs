@@ -159,13 +159,13 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     };
     let built = guarded(|| Setup::load(std::path::Path::new(&res)).and_then(|s| Instance::new(s, &token)));
     match built {
-        Ok(Ok(inst)) => Box::into_raw(Box::new(Component {
+        Ok(Ok(inst)) => crate::guard::register(Component {
             magic: MAGIC,
             log: logMessage,
             env: instanceEnvironment,
             logging_on: loggingOn,
             inst,
-        })) as fmi3Instance,
+        }),
         Ok(Err(e)) => fail(&format!("fmi3InstantiateCoSimulation: {e}")),
         Err(p) => fail(&format!("fmi3InstantiateCoSimulation: {p}")),
     }

@@ -1,7 +1,11 @@
-//! Shared helpers of the C API: panics caught at the boundary, C strings.
+//! Shared helpers of the C API: the registry of live instances, panics caught at the
+//! boundary, C strings.
 
+use std::any::TypeId;
+use std::collections::BTreeMap;
 use std::ffi::{CStr, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
 
 /// Runs `f`, turning a panic into `Err` with its message.
 pub(crate) fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
@@ -24,15 +28,37 @@ pub(crate) trait Component {
     fn log_error(&self, msg: &str);
 }
 
-/// Runs `f` on the component behind `c`: NULL, a foreign pointer, an error or a panic give
-/// `error` (logged when the component is valid).
-pub(crate) fn with<C: Component>(
+/// The addresses of the live instances of this library (FMI 2 and FMI 3). A pointer that is
+/// not here (NULL, freed, foreign) is never dereferenced: every C entry point looks it up
+/// first, so a second `FreeInstance` or a call after it is an error status, not a crash.
+static LIVE: Mutex<BTreeMap<usize, TypeId>> = Mutex::new(BTreeMap::new());
+
+fn live() -> std::sync::MutexGuard<'static, BTreeMap<usize, TypeId>> {
+    // a panic while the lock was held cannot leave the set half-changed: recover it
+    LIVE.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Boxes `c` and registers its address as a live instance of type `C`.
+pub(crate) fn register<C: 'static>(c: C) -> *mut std::ffi::c_void {
+    let p = Box::into_raw(Box::new(c));
+    live().insert(p as usize, TypeId::of::<C>());
+    p as *mut std::ffi::c_void
+}
+
+/// Whether `c` is a live instance of type `C` (an FMI 2 instance is not an FMI 3 one).
+pub(crate) fn is_live<C: 'static>(c: *mut std::ffi::c_void) -> bool {
+    !c.is_null() && live().get(&(c as usize)) == Some(&TypeId::of::<C>())
+}
+
+/// Runs `f` on the component behind `c`: NULL, a foreign or freed pointer, an error or a
+/// panic give `error` (logged when the component is live).
+pub(crate) fn with<C: Component + 'static>(
     c: *mut std::ffi::c_void,
     call: &str,
     error: std::ffi::c_int,
     f: impl FnOnce(&mut C) -> Result<std::ffi::c_int, crate::FmuError>,
 ) -> std::ffi::c_int {
-    if c.is_null() {
+    if !is_live::<C>(c) {
         return error;
     }
     let p = c as *mut C;
@@ -52,11 +78,15 @@ pub(crate) fn with<C: Component>(
     }
 }
 
-/// Frees the component behind `c` (NULL and foreign pointers are ignored); its tag is
-/// cleared first, so a second free is a no-op as long as the memory is not reused.
-pub(crate) fn free<C: Component>(c: *mut std::ffi::c_void, clear: impl FnOnce(&mut C)) {
-    if c.is_null() {
-        return;
+/// Frees the component behind `c` and unregisters it; NULL, foreign and already freed
+/// pointers are ignored (never dereferenced), so a second free is a no-op.
+pub(crate) fn free<C: Component + 'static>(c: *mut std::ffi::c_void, clear: impl FnOnce(&mut C)) {
+    {
+        let mut live = live();
+        if c.is_null() || live.get(&(c as usize)) != Some(&TypeId::of::<C>()) {
+            return;
+        }
+        live.remove(&(c as usize));
     }
     let p = c as *mut C;
     if !unsafe { &*p }.is_valid() {

@@ -376,8 +376,17 @@ impl Instance {
         if !t.is_finite() || (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
             return Err(FmuError::Time { given: t, expected: self.t });
         }
-        self.apply_inputs(self.t, hc);
         let n = (hc / self.setup.config.step_s * (1.0 - 1e-12)).ceil().max(1.0);
+        if n > crate::MAX_INTERNAL_STEPS as f64 {
+            return Err(FmuError::Argument(format!(
+                "communicationStepSize = {hc} s needs {n:.0} internal steps of {} s, more than the {} one doStep may \
+                 take (docs/limits.md): use communication steps of at most {} s",
+                self.setup.config.step_s,
+                crate::MAX_INTERNAL_STEPS,
+                crate::MAX_INTERNAL_STEPS as f64 * self.setup.config.step_s
+            )));
+        }
+        self.apply_inputs(self.t, hc);
         let h = hc / n;
         self.h = h;
         let Some(st) = self.stepper.as_mut() else { return Err(FmuError::State { call: "do step", mode: self.mode }) };

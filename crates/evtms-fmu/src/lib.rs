@@ -27,11 +27,17 @@ pub mod fmi2;
 pub mod fmi3;
 mod guard;
 pub mod instance;
+pub mod package;
 #[doc(hidden)]
 pub mod testing;
 pub mod variables;
 
 pub use config::{FmuConfig, Part, Setup};
+
+/// Most internal steps one `doStep` call may take \[-\]: bounds the time a call blocks (a
+/// communication step of 1e5 s at 1 ms would take 1e8 steps); a longer step is refused
+/// with an error status and a logged message naming the largest allowed step.
+pub const MAX_INTERNAL_STEPS: u64 = 200_000;
 pub use instance::{Instance, Mode};
 
 /// Errors of an FMU instance.

@@ -21,15 +21,20 @@ impl CsvSink {
         let mut tmp = path.as_os_str().to_owned();
         tmp.push(".partial");
         let tmp = PathBuf::from(tmp);
-        let out = BufWriter::new(File::create(&tmp)?);
+        let out = BufWriter::new(File::create(&tmp).map_err(|e| named(path, e))?);
         Ok(Self { path: path.to_path_buf(), tmp, out: Some(out), every: every.max(1), seen: 0 })
     }
 }
 
+/// The error `e` with `path` in its message (its kind kept).
+fn named(path: &Path, e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
+}
+
 impl Sink for CsvSink {
     fn begin(&mut self, columns: &[String]) -> std::io::Result<()> {
-        let out = self.out.as_mut().expect("open");
-        writeln!(out, "{}", columns.join(","))
+        let Some(out) = self.out.as_mut() else { return Ok(()) };
+        writeln!(out, "{}", columns.join(",")).map_err(|e| named(&self.path, e))
     }
     fn record(&mut self, row: &[f64]) -> std::io::Result<()> {
         let keep = self.seen.is_multiple_of(self.every);
@@ -37,20 +42,26 @@ impl Sink for CsvSink {
         if !keep {
             return Ok(());
         }
-        let out = self.out.as_mut().expect("open");
-        for (i, v) in row.iter().enumerate() {
-            if i > 0 {
-                out.write_all(b",")?;
+        let Some(out) = self.out.as_mut() else { return Ok(()) };
+        let mut write = || -> std::io::Result<()> {
+            for (i, v) in row.iter().enumerate() {
+                if i > 0 {
+                    out.write_all(b",")?;
+                }
+                write!(out, "{}", Fmt(*v))?;
             }
-            write!(out, "{}", Fmt(*v))?;
-        }
-        out.write_all(b"\n")
+            out.write_all(b"\n")
+        };
+        write().map_err(|e| named(&self.path, e))
     }
     fn end(&mut self) -> std::io::Result<()> {
         if let Some(mut out) = self.out.take() {
-            out.flush()?;
+            let done = out.flush();
             drop(out);
-            std::fs::rename(&self.tmp, &self.path)?;
+            if let Err(e) = done.and_then(|_| std::fs::rename(&self.tmp, &self.path)) {
+                let _ = std::fs::remove_file(&self.tmp);
+                return Err(named(&self.path, e));
+            }
         }
         Ok(())
     }

@@ -2,6 +2,19 @@
 //! comments, trimmed fields, the header's line for messages, columns by name.
 
 use crate::error::InputError;
+use crate::limits::MAX_CSV_ROWS;
+
+/// An error when `rows` data rows are already read: a file has at most [`MAX_CSV_ROWS`].
+pub(crate) fn check_rows(origin: &str, line: usize, rows: usize) -> Result<(), InputError> {
+    if rows >= MAX_CSV_ROWS {
+        return Err(InputError::at(
+            origin,
+            line,
+            format!("more than {MAX_CSV_ROWS} data rows (the limit of an input file)"),
+        ));
+    }
+    Ok(())
+}
 
 /// A CSV text opened for reading: its reader, header and the header's line (1-based).
 pub(crate) struct CsvText<'a> {

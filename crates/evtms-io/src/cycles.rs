@@ -3,6 +3,7 @@
 
 use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
+use crate::limits::{MAX_CYCLE_DURATION_S, MAX_CYCLE_SPEED_KMH};
 use evtms_core::cycle::{CycleError, DriveCycle};
 use std::path::Path;
 
@@ -67,7 +68,7 @@ pub fn load_cycle(spec: &str) -> Result<DriveCycle, InputError> {
             format!("no built-in cycle of that name ({}) and no such file", names.join(", ")),
         ));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(spec, format!("cannot read: {e}")))?;
+    let text = crate::limits::read_csv_file(path)?;
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| spec.to_string());
     parse_cycle_text(spec, &name, &text)
 }
@@ -93,9 +94,26 @@ pub fn parse_cycle_text(origin: &str, name: &str, text: &str) -> Result<DriveCyc
     for rec in csv.reader.records() {
         let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
         let line = line_of(&rec);
+        crate::csv_text::check_rows(origin, line, time.len())?;
         let num = |i: usize, col: &str| number(origin, line, &rec, i, col);
-        time.push(num(it, "time_s")?);
-        speed.push(num(iv, "speed_kmh")? / 3.6);
+        let t = num(it, "time_s")?;
+        if let Some(&t0) = time.first()
+            && t - t0 > MAX_CYCLE_DURATION_S
+        {
+            return Err(InputError::at(
+                origin,
+                line,
+                format!(
+                    "time {t} s is more than {MAX_CYCLE_DURATION_S} s (48 h) after the first row: the longest cycle"
+                ),
+            ));
+        }
+        let v = num(iv, "speed_kmh")?;
+        if v > MAX_CYCLE_SPEED_KMH {
+            return Err(InputError::at(origin, line, format!("speed {v} km/h is above {MAX_CYCLE_SPEED_KMH} km/h")));
+        }
+        time.push(t);
+        speed.push(v / 3.6);
         if let Some(ig) = ig {
             grade.push(num(ig, "grade_pct")? / 100.0);
         }

@@ -36,6 +36,7 @@ pub fn read_grid(
     for rec in csv.reader.records() {
         let rec = rec.map_err(|e| crate::error::csv_record_error(origin, &e))?;
         let line = line_of(&rec);
+        crate::csv_text::check_rows(origin, line, xs.len())?;
         let mut v = vec![0.0f64; names.len()];
         for k in 0..names.len() {
             v[k] = number(origin, line, &rec, col[k], names[k])?;

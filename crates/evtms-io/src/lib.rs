@@ -18,6 +18,7 @@ pub mod cycles;
 pub mod error;
 pub mod grid_csv;
 pub mod layouts;
+pub mod limits;
 pub mod maps;
 pub mod plot;
 pub mod points;

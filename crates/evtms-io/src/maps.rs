@@ -25,10 +25,9 @@ struct MapToml {
 /// Loads an efficiency map from a `.csv` or `.toml` file.
 pub fn load_efficiency_map(path: &Path) -> Result<EfficiencyMap, InputError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
     match path.extension().and_then(|e| e.to_str()) {
-        Some("csv") => parse_map_csv(&origin, &text),
-        Some("toml") => parse_map_toml(&origin, &text),
+        Some("csv") => parse_map_csv(&origin, &crate::limits::read_csv_file(path)?),
+        Some("toml") => parse_map_toml(&origin, &crate::limits::read_toml_file(path)?),
         _ => Err(InputError::new(&origin, "efficiency map must be a .csv or .toml file")),
     }
 }
@@ -42,6 +41,18 @@ fn build(
 ) -> Result<EfficiencyMap, InputError> {
     if let Some(v) = speed_rpm.iter().chain(torque.iter()).find(|v| **v < 0.0) {
         return Err(InputError::new(origin, format!("axis value {v} is negative (use magnitudes)")));
+    }
+    // the axes are checked here, in the file's units (rpm, N·m), before the speed becomes rad/s
+    for (name, axis) in [("speed_rpm", &speed_rpm), ("torque_nm", &torque)] {
+        if axis.len() < 2 {
+            return Err(InputError::new(origin, format!("{name}: needs at least 2 values, found {}", axis.len())));
+        }
+        if let Some(v) = axis.iter().find(|v| !v.is_finite()) {
+            return Err(InputError::new(origin, format!("{name}: {v} is not a finite number")));
+        }
+        if let Some(w) = axis.windows(2).find(|w| w[1] <= w[0]) {
+            return Err(InputError::new(origin, format!("{name}: not strictly increasing ({} after {})", w[1], w[0])));
+        }
     }
     let ws: Vec<f64> = speed_rpm.iter().map(|&n| rpm_to_rads(n)).collect();
     let g = |z: Vec<f64>, which: &str| {
@@ -129,5 +140,12 @@ mod tests {
         )
         .unwrap_err();
         assert!(e.message.contains("not strictly increasing"), "{e}");
+        // a speed axis is reported in rpm, the unit of the file
+        let e = parse_map_toml(
+            "m.toml",
+            "speed_rpm=[0,3000,2000]\ntorque_nm=[0,1]\nmotoring=[[0.5,0.5],[0.5,0.5],[0.5,0.5]]\ngenerating=[[0.5,0.5],[0.5,0.5],[0.5,0.5]]\n",
+        )
+        .unwrap_err();
+        assert!(e.message.contains("speed_rpm") && e.message.contains("2000 after 3000"), "{e}");
     }
 }

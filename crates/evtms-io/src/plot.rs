@@ -422,3 +422,103 @@ mod tests {
         assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
     }
 }
+
+/// A [`evtms_solve::Sink`] that keeps, for plots, the columns a filter selects, at most
+/// `cap` rows of them: when full, every second kept row is dropped and only every second
+/// further row is kept, so a series of any length ends with between `cap / 2` and `cap`
+/// evenly spaced samples. Memory: `cap` × selected columns × 8 bytes.
+pub struct PlotSink {
+    keep: Box<dyn Fn(&str) -> bool>,
+    cap: usize,
+    idx: Vec<usize>,
+    /// names of the kept columns
+    pub columns: Vec<String>,
+    /// kept rows (of the kept columns)
+    pub rows: Vec<Vec<f64>>,
+    stride: usize,
+    seen: usize,
+}
+
+impl PlotSink {
+    /// Keeps the columns for which `keep(name)` holds, at most `cap` rows (≥ 2).
+    pub fn new(cap: usize, keep: impl Fn(&str) -> bool + 'static) -> Self {
+        Self {
+            keep: Box::new(keep),
+            cap: cap.max(2),
+            idx: Vec::new(),
+            columns: Vec::new(),
+            rows: Vec::new(),
+            stride: 1,
+            seen: 0,
+        }
+    }
+
+    /// A kept column by name.
+    pub fn series(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.columns.iter().position(|c| c == name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+}
+
+impl evtms_solve::Sink for PlotSink {
+    fn begin(&mut self, columns: &[String]) -> std::io::Result<()> {
+        self.idx = columns.iter().enumerate().filter(|(_, c)| (self.keep)(c)).map(|(i, _)| i).collect();
+        self.columns = self.idx.iter().map(|&i| columns[i].clone()).collect();
+        self.rows.clear();
+        (self.stride, self.seen) = (1, 0);
+        Ok(())
+    }
+    fn record(&mut self, row: &[f64]) -> std::io::Result<()> {
+        let take = self.seen.is_multiple_of(self.stride);
+        self.seen += 1;
+        if !take {
+            return Ok(());
+        }
+        if self.rows.len() == self.cap {
+            let mut k = 0;
+            self.rows.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.stride *= 2;
+            if !(self.seen - 1).is_multiple_of(self.stride) {
+                return Ok(());
+            }
+        }
+        self.rows.push(self.idx.iter().map(|&i| row.get(i).copied().unwrap_or(f64::NAN)).collect());
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod plot_sink_tests {
+    use super::PlotSink;
+    use evtms_solve::Sink;
+
+    #[test]
+    fn a_long_series_keeps_at_most_cap_evenly_spaced_rows() {
+        let mut s = PlotSink::new(100, |c| c != "skip");
+        s.begin(&["time_s".into(), "skip".into(), "y".into()]).unwrap();
+        for k in 0..1_000_003 {
+            s.record(&[k as f64, -1.0, 2.0 * k as f64]).unwrap();
+        }
+        assert_eq!(s.columns, ["time_s", "y"]);
+        assert!(s.rows.len() <= 100 && s.rows.len() >= 50, "{}", s.rows.len());
+        let t = s.series("time_s").unwrap();
+        let d = t[1] - t[0];
+        assert!(t.windows(2).all(|w| w[1] - w[0] == d), "evenly spaced");
+        assert_eq!(t[0], 0.0);
+        assert!(t.last().unwrap() + d > 1_000_002.0 - d, "covers the whole run");
+        assert!(s.rows.iter().all(|r| r[1] == 2.0 * r[0]));
+    }
+
+    #[test]
+    fn a_short_series_is_kept_whole() {
+        let mut s = PlotSink::new(100, |_| true);
+        s.begin(&["t".into()]).unwrap();
+        for k in 0..100 {
+            s.record(&[k as f64]).unwrap();
+        }
+        assert_eq!(s.series("t").unwrap(), (0..100).map(|k| k as f64).collect::<Vec<_>>());
+    }
+}

@@ -26,7 +26,7 @@ pub fn columns() -> Vec<String> {
 /// Loads a TMS input table; `ambient_c` is the ambient where the file has no such column.
 pub fn load_tms_inputs(path: &Path, ambient_c: f64) -> Result<InputTable, InputError> {
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
+    let text = crate::limits::read_csv_file(path)?;
     parse_tms_inputs(&origin, &text, ambient_c)
 }
 
@@ -71,7 +71,20 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
             }
             Ok(v)
         };
+        crate::csv_text::check_rows(origin, line, time.len())?;
         let t = num(it, -1e9, 1e9)?;
+        if let Some(&t0) = time.first()
+            && t - t0 > crate::limits::MAX_CYCLE_DURATION_S
+        {
+            return Err(InputError::at(
+                origin,
+                line,
+                format!(
+                    "time {t} s is more than {} s (48 h) after the first row: the longest table",
+                    crate::limits::MAX_CYCLE_DURATION_S
+                ),
+            ));
+        }
         if let Some(&prev) = time.last()
             && t <= prev
         {

@@ -88,7 +88,7 @@ fn param(origin: &str, text: &str, section: &str, e: ParamError) -> InputError {
 pub fn load_vehicle(path: Option<&Path>) -> Result<VehicleConfig, InputError> {
     let Some(path) = path else { return Ok(VehicleConfig::builtin()) };
     let origin = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&origin, format!("cannot read: {e}")))?;
+    let text = crate::limits::read_toml_file(path)?;
     parse_vehicle(&origin, &text, path.parent())
 }
 

@@ -27,6 +27,12 @@ pub enum LsqError {
         /// coefficients
         coefs: usize,
     },
+    /// A matrix entry or a right-hand side value is not finite (or overflows when scaled).
+    #[error("point {row}: a value is not finite or too large to fit")]
+    NotFinite {
+        /// 0-based row of the point
+        row: usize,
+    },
     /// The columns are linearly dependent (the points do not determine the curve).
     #[error("the points do not determine the coefficients (rank {rank} < {coefs})")]
     RankDeficient {
@@ -44,19 +50,41 @@ pub fn least_squares(rows: &[Vec<f64>], b: &[f64]) -> Result<LsqFit, LsqError> {
     if m < n || n == 0 {
         return Err(LsqError::TooFewPoints { points: m, coefs: n });
     }
-    // scale columns for conditioning
-    let scale: Vec<f64> = (0..n).map(|j| rows.iter().map(|r| r[j] * r[j]).sum::<f64>().sqrt().max(1e-300)).collect();
+    if let Some(row) =
+        (0..m).find(|&i| rows[i].len() != n || !b[i].is_finite() || rows[i].iter().any(|v| !v.is_finite()))
+    {
+        return Err(LsqError::NotFinite { row });
+    }
+    // scale columns (and b) for conditioning: by their largest magnitude first, so squares
+    // of values near 1e200 do not overflow, then by their norm
+    let max_abs = |f: &dyn Fn(usize) -> f64| (0..m).map(f).fold(0.0f64, |a, v| a.max(v.abs()));
+    let scale: Vec<f64> = (0..n)
+        .map(|j| {
+            let big = max_abs(&|i| rows[i][j]).max(1e-300);
+            big * rows.iter().map(|r| (r[j] / big).powi(2)).sum::<f64>().sqrt().max(1e-300)
+        })
+        .collect();
+    let b_scale = max_abs(&|i| b[i]).max(1e-300);
     let a = DMatrix::from_fn(m, n, |i, j| rows[i][j] / scale[j]);
-    let bv = DVector::from_column_slice(b);
+    let bv = DVector::from_fn(m, |i, _| b[i] / b_scale);
+    if a.iter().chain(bv.iter()).any(|v| !v.is_finite()) {
+        return Err(LsqError::NotFinite { row: 0 });
+    }
     let svd = a.clone().svd(true, true);
     let smax = svd.singular_values.max();
+    if !smax.is_finite() || smax <= 0.0 {
+        return Err(LsqError::RankDeficient { rank: 0, coefs: n });
+    }
     let rank = svd.singular_values.iter().filter(|s| **s > 1e-12 * smax).count();
     if rank < n {
         return Err(LsqError::RankDeficient { rank, coefs: n });
     }
     let c = svd.solve(&bv, 1e-12 * smax).map_err(|_| LsqError::RankDeficient { rank, coefs: n })?;
-    let coef: Vec<f64> = (0..n).map(|j| c[j] / scale[j]).collect();
-    let res = &a * &c - &bv;
+    let coef: Vec<f64> = (0..n).map(|j| c[j] * b_scale / scale[j]).collect();
+    let res = (&a * &c - &bv) * b_scale;
+    if coef.iter().chain(res.iter()).any(|v| !v.is_finite()) {
+        return Err(LsqError::NotFinite { row: 0 });
+    }
     let mean = b.iter().sum::<f64>() / m as f64;
     let ss_tot: f64 = b.iter().map(|v| (v - mean).powi(2)).sum();
     let ss_res: f64 = res.iter().map(|v| v * v).sum();
@@ -71,6 +99,19 @@ pub fn least_squares(rows: &[Vec<f64>], b: &[f64]) -> Result<LsqFit, LsqError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn huge_values_fit_or_fail_without_panic() {
+        // values near 1e200: their squares overflow without the scaling
+        let rows: Vec<Vec<f64>> = (1..8).map(|i| vec![i as f64 * 1e200, 1.0]).collect();
+        let b: Vec<f64> = (1..8).map(|i| 3.0 * i as f64 * 1e200 + 1e200).collect();
+        let f = least_squares(&rows, &b).unwrap();
+        assert!((f.coef[0] - 3.0).abs() < 1e-9 && (f.coef[1] - 1e200).abs() < 1e191, "{:?}", f.coef);
+        let rows = vec![vec![f64::INFINITY, 1.0], vec![1.0, 2.0], vec![3.0, 1.0]];
+        assert_eq!(least_squares(&rows, &[1.0, 2.0, 3.0]), Err(LsqError::NotFinite { row: 0 }));
+        let rows = vec![vec![0.0, 0.0]; 3];
+        assert!(least_squares(&rows, &[1.0, 2.0, 3.0]).is_err());
+    }
 
     #[test]
     fn recovers_exact_coefficients() {

@@ -2,7 +2,7 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::{out_dir, write_json, write_text};
+use crate::output::{OutputSet, write_json, write_text};
 use anyhow::Result;
 use evtms_core::cycle::DriveCycle;
 use evtms_io::cycles::load_cycle;
@@ -34,6 +34,9 @@ pub struct Args {
     /// Write table3.md, table3.csv, runs/*.json, recommendation.json and plots to this directory
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Serialize)]
@@ -52,7 +55,7 @@ pub fn run(a: Args) -> Result<()> {
     check_unique(layouts.iter().map(|l| l.name.as_str()), "--layouts")?;
     check_unique(cycles.iter().map(|c| c.name()), "--cycles")?;
     let vehicle = load_vehicle(a.conditions.vehicle.as_deref())?;
-    let dir = a.out.as_deref().map(out_dir).transpose()?;
+    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
     let n = layouts.len() * cycles.len();
     let bar = ProgressBar::new(n as u64);
     bar.set_style(
@@ -67,8 +70,9 @@ pub fn run(a: Args) -> Result<()> {
     let rec = recommend(&runs);
     let table = table3_markdown(&runs, cond.ambient_c);
     let mut written = Vec::new();
-    if let Some(d) = &dir {
-        written = write_outputs(d, &runs, &rec, &table, &cycles)?;
+    if let Some(set) = set {
+        written = write_outputs(set.path(), &runs, &rec, &table, &cycles)?;
+        set.commit("compare")?;
     }
     if a.json {
         let j = CompareJson {
@@ -77,20 +81,20 @@ pub fn run(a: Args) -> Result<()> {
             recommendation: &rec,
             wall_time_s: start.elapsed().as_secs_f64(),
         };
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        outln!("{}", serde_json::to_string_pretty(&j)?);
     } else {
-        print!("{table}");
-        println!();
-        println!("{}", rec.text);
+        out!("{table}");
+        outln!();
+        outln!("{}", rec.text);
         let cpu: f64 = runs.iter().map(|r| r.summary.wall_time_s).sum();
-        println!(
+        outln!(
             "{n} runs in {:.2} s wall ({:.2} s of simulation work on {} threads)",
             start.elapsed().as_secs_f64(),
             cpu,
             rayon::current_num_threads()
         );
-        if let Some(d) = &dir {
-            println!("wrote {}: {}", d.display(), written.join(", "));
+        if let Some(d) = &a.out {
+            outln!("wrote {}: {}", d.display(), written.join(", "));
         }
     }
     Ok(())

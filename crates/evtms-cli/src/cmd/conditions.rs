@@ -38,7 +38,7 @@ pub struct ConditionArgs {
     #[arg(long, value_name = "FILE")]
     pub components: Option<PathBuf>,
     /// Relative tolerance of the integrator (1e-8…1e-3)
-    #[arg(long, default_value_t = 1e-4, value_name = "RTOL")]
+    #[arg(long, default_value_t = 1e-4, value_name = "RTOL", allow_negative_numbers = true)]
     pub rtol: f64,
 }
 

@@ -52,15 +52,15 @@ pub fn run(a: Args) -> Result<()> {
         })
         .collect();
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        outln!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
     }
-    println!(
+    outln!(
         "| cycle | duration (s) | distance (km) | v_max (km/h) | v_mean (km/h) | max accel (m/s²) | max decel (m/s²) | description |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---|");
+    outln!("|---|---:|---:|---:|---:|---:|---:|---|");
     for r in rows {
-        println!(
+        outln!(
             "| {} | {:.0} | {:.3} | {:.1} | {:.2} | {:.3} | {:.3} | {} |",
             r.name,
             r.duration_s,

@@ -1,13 +1,14 @@
 //! `evtms drive`: a vehicle over a driving cycle.
 
 use crate::UsageError;
-use crate::output::{out_dir, write_json};
+use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
-use evtms_io::plot::{Panel, Series, line_panels};
+use evtms_io::limits::{MAX_OUTPUT_ROWS, MAX_PLOT_SAMPLES};
+use evtms_io::plot::{Panel, PlotSink, Series, line_panels};
 use evtms_io::vehicle::load_vehicle;
-use evtms_solve::sink::{MemorySink, Sink, Tee};
+use evtms_solve::sink::{Sink, Tee};
 use evtms_study::drive::{DriveOptions, DriveSummary, run_drive};
 use std::path::PathBuf;
 
@@ -26,8 +27,11 @@ pub struct Args {
     /// Write timeseries.csv, summary.json and plots (PNG, SVG) to this directory
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
     /// Output sampling rate of the time series [Hz]
-    #[arg(long, default_value_t = 10.0, value_name = "HZ")]
+    #[arg(long, default_value_t = 10.0, value_name = "HZ", allow_negative_numbers = true)]
     sample_hz: f64,
 }
 
@@ -38,8 +42,22 @@ pub fn run(a: Args) -> Result<()> {
     let cycle = load_cycle(&a.cycle)?;
     let vehicle = load_vehicle(a.vehicle.as_deref())?;
     let opts = DriveOptions { sample_hz: a.sample_hz, ..DriveOptions::default() };
-    let dir = a.out.as_deref().map(out_dir).transpose()?;
-    let mut mem = MemorySink::default();
+    let duration_s = cycle.t_end() - cycle.t_start();
+    if a.out.is_some() && duration_s * a.sample_hz > MAX_OUTPUT_ROWS {
+        return Err(UsageError(format!(
+            "--sample-hz {}: {duration_s:.0} s at {} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of time series \
+             (the limit, docs/limits.md); lower --sample-hz",
+            a.sample_hz, a.sample_hz
+        ))
+        .into());
+    }
+    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let dir = set.as_ref().map(|s| s.path().to_path_buf());
+    let mut mem = PlotSink::new(MAX_PLOT_SAMPLES, |c| {
+        ["time_s", "speed_ref_kmh", "speed_kmh", "wheel_power_kw"].contains(&c)
+            || c.starts_with("motor_heat_")
+            || c.starts_with("inverter_heat_")
+    });
     let result = match &dir {
         Some(d) => {
             let mut csv = CsvSink::create(&d.join("timeseries.csv"), 1)?;
@@ -57,55 +75,63 @@ pub fn run(a: Args) -> Result<()> {
         write_json(&d.join("summary.json"), s)?;
         plot(d, &mem, s)?;
     }
+    if let Some(set) = set {
+        set.commit("drive")?;
+    }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(s)?);
+        outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
-        print_human(s);
-        if let Some(d) = &dir {
-            println!("wrote {}/timeseries.csv, summary.json, drive.png, drive.svg", d.display());
+        print_human(s)?;
+        if let Some(d) = &a.out {
+            outln!("wrote {}/timeseries.csv, summary.json, drive.png, drive.svg", d.display());
         }
     }
     Ok(())
 }
 
-fn print_human(s: &DriveSummary) {
-    println!("cycle {} ({}), vehicle {}", s.cycle, fmt_s(s.duration_s), s.vehicle);
-    println!("  distance           {:9.3} km   (cycle {:.3} km)", s.distance_km, s.cycle_distance_km);
-    println!("  v_max              {:9.1} km/h", s.v_max_kmh);
-    println!(
+fn print_human(s: &DriveSummary) -> Result<()> {
+    outln!("cycle {} ({}), vehicle {}", s.cycle, fmt_s(s.duration_s), s.vehicle);
+    outln!("  distance           {:9.3} km   (cycle {:.3} km)", s.distance_km, s.cycle_distance_km);
+    outln!("  v_max              {:9.1} km/h", s.v_max_kmh);
+    outln!(
         "  speed error        {:9.3} km/h max, {:.3} km/h rms, torque-limited {:.1} s",
-        s.speed_error_max_kmh, s.speed_error_rms_kmh, s.torque_limited_s
+        s.speed_error_max_kmh,
+        s.speed_error_rms_kmh,
+        s.torque_limited_s
     );
-    println!(
+    outln!(
         "  wheel energy       {:9.3} kWh traction, {:.3} kWh braking",
-        s.wheel_traction_energy_kwh, s.wheel_braking_energy_kwh
+        s.wheel_traction_energy_kwh,
+        s.wheel_braking_energy_kwh
     );
-    println!("  battery energy     {:9.3} kWh  ({:.1} Wh/km)", s.battery_energy_kwh, s.battery_wh_per_km);
-    println!("  max wheel power    {:9.1} kW", s.max_wheel_power_kw);
+    outln!("  battery energy     {:9.3} kWh  ({:.1} Wh/km)", s.battery_energy_kwh, s.battery_wh_per_km);
+    outln!("  max wheel power    {:9.1} kW", s.max_wheel_power_kw);
     let sum = |a: &[f64; 4]| a.iter().sum::<f64>();
-    println!(
+    outln!(
         "  heat energy        {:9.1} kJ motors, {:.1} kJ inverters (per wheel FL/FR/RL/RR: {})",
         sum(&s.motor_heat_energy_kj),
         sum(&s.inverter_heat_energy_kj),
         s.motor_heat_energy_kj.iter().map(|v| format!("{v:.0}")).collect::<Vec<_>>().join("/")
     );
-    println!(
+    outln!(
         "  max heat power     {:9.0} W motor, {:.0} W inverter",
-        s.motor_heat_power_max_w, s.inverter_heat_power_max_w
+        s.motor_heat_power_max_w,
+        s.inverter_heat_power_max_w
     );
-    println!(
+    outln!(
         "  solver             {} steps ({} rejected), {:.2} ms wall",
         s.solver.steps,
         s.solver.rejected,
         s.wall_time_s * 1e3
     );
+    Ok(())
 }
 
 fn fmt_s(s: f64) -> String {
     format!("{s:.0} s")
 }
 
-fn plot(dir: &std::path::Path, mem: &MemorySink, s: &DriveSummary) -> Result<()> {
+fn plot(dir: &std::path::Path, mem: &PlotSink, s: &DriveSummary) -> Result<()> {
     let col = |n: &str| mem.series(n).unwrap_or_default();
     let t = col("time_s");
     let sum_cols = |prefix: &str| -> Vec<f64> {

@@ -44,13 +44,16 @@ pub fn run(a: Args) -> Result<()> {
             }
             let f = fit_resistance(&c[0], &c[1]).map_err(|e| UsageError(format!("{origin}: {e}")))?;
             if a.json {
-                println!("{}", serde_json::to_string_pretty(&f)?);
+                outln!("{}", serde_json::to_string_pretty(&f)?);
             } else {
-                println!(
+                outln!(
                     "# fitted to {} points of {origin}: rms {:.3} kPa, max {:.3} kPa, R² {:.5}",
-                    f.points, f.rms_kpa, f.max_error_kpa, f.r2
+                    f.points,
+                    f.rms_kpa,
+                    f.max_error_kpa,
+                    f.r2
                 );
-                println!("kp1_kpa_per_lpm2 = {:.6e}\nkp2_kpa_per_lpm = {:.6e}", f.kp1_kpa_per_lpm2, f.kp2_kpa_per_lpm);
+                outln!("kp1_kpa_per_lpm2 = {:.6e}\nkp2_kpa_per_lpm = {:.6e}", f.kp1_kpa_per_lpm2, f.kp2_kpa_per_lpm);
             }
             if f.kp1_kpa_per_lpm2 < 0.0 || f.kp2_kpa_per_lpm < 0.0 {
                 eprintln!(
@@ -71,15 +74,20 @@ pub fn run(a: Args) -> Result<()> {
             let f = fit_pump(&c[0], &c[1], &c[2])
                 .map_err(|e| UsageError(format!("{origin}: {e} (use several commands and flows)")))?;
             if a.json {
-                println!("{}", serde_json::to_string_pretty(&f)?);
+                outln!("{}", serde_json::to_string_pretty(&f)?);
             } else {
-                println!(
+                outln!(
                     "# fitted to {} points of {origin}: rms {:.3} kPa, max {:.3} kPa, R² {:.5}",
-                    f.points, f.rms_kpa, f.max_error_kpa, f.r2
+                    f.points,
+                    f.rms_kpa,
+                    f.max_error_kpa,
+                    f.r2
                 );
-                println!(
+                outln!(
                     "k1_kpa = {:.6e}\nk2_kpa_per_lpm = {:.6e}\nk3_kpa_per_lpm2 = {:.6e}",
-                    f.k1_kpa, f.k2_kpa_per_lpm, f.k3_kpa_per_lpm2
+                    f.k1_kpa,
+                    f.k2_kpa_per_lpm,
+                    f.k3_kpa_per_lpm2
                 );
             }
             if f.k1_kpa <= 0.0 || f.k2_kpa_per_lpm < 0.0 || f.k3_kpa_per_lpm2 < 0.0 {

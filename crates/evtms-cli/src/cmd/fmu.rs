@@ -2,16 +2,12 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::ScratchDir;
+use crate::output::{ScratchDir, write_file_whole};
 use anyhow::{Context, Result};
-use evtms_fmu::config::{
-    COMPONENTS_FILE, CONFIG_FILE, Conditions, DriveInput, FmuConfig, LAYOUT_FILE, Part, VEHICLE_FILE, model_identifier,
-    new_token, write_resources,
-};
+use evtms_fmu::config::{Conditions, DriveInput, FmuConfig, Part, model_identifier, new_token};
+use evtms_fmu::package::{self, Package, PackageError};
 use evtms_fmu::variables::Causality;
-use evtms_fmu::{Instance, Setup, description};
 use evtms_io::layouts::load_layout;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Which part of the model the FMU holds.
@@ -62,21 +58,11 @@ pub struct Args {
     /// Print the FMU's variables (value reference, causality, variability, unit, meaning) and stop
     #[arg(long)]
     list: bool,
+    /// Replace an existing FMU file
+    #[arg(long)]
+    force: bool,
     #[command(flatten)]
     conditions: ConditionArgs,
-}
-
-/// The platform directory of the binary and the library's file name.
-fn platform(fmi: u8) -> Result<&'static str> {
-    match (std::env::consts::OS, std::env::consts::ARCH, fmi) {
-        ("linux", "x86_64", 2) => Ok("linux64"),
-        ("linux", "x86_64", 3) => Ok("x86_64-linux"),
-        ("linux", "aarch64", 3) => Ok("aarch64-linux"),
-        (os, arch, v) => Err(UsageError(format!(
-            "no FMI {v} platform name for {arch}-{os} (supported: x86_64 Linux; aarch64 Linux with FMI 3)"
-        ))
-        .into()),
-    }
 }
 
 fn find_library(given: Option<&Path>) -> Result<PathBuf> {
@@ -138,9 +124,9 @@ pub fn run(a: Args) -> Result<()> {
         return Err(UsageError(format!("--stop-time-s {}: must be > 0", a.stop_time_s)).into());
     }
     if let Some(o) = &a.output
-        && o.extension().and_then(|e| e.to_str()) != Some("fmu")
+        && !a.list
     {
-        return Err(UsageError(format!("-o {}: an FMU file name ends in .fmu", o.display())).into());
+        check_output(o, a.force)?;
     }
     let part = match a.part {
         PartArg::Tms => Part::Tms,
@@ -170,78 +156,38 @@ pub fn run(a: Args) -> Result<()> {
         fmi: a.fmi,
         part,
         drive_input,
-        model_identifier: model_identifier.clone(),
+        model_identifier,
         layout_name: loaded.layout.name.clone(),
         step_s: a.step_ms * 1e-3,
         conditions: Conditions::from_run(&cond),
     };
+    let pkg = Package { config, layout_text: loaded.text.clone(), components_text: components, vehicle_text };
     // the resources, staged and loaded exactly as an instance will load them
     let stage = std::env::temp_dir().join(format!("evtms-fmu-{}", std::process::id()));
+    crate::interrupt::register(&stage);
     let _cleanup = ScratchDir(stage.clone());
-    let res = stage.join("resources");
-    write_resources(&res, &config, &loaded.text, &components, vehicle_text.as_deref())
-        .with_context(|| format!("writing {}", res.display()))?;
-    let setup = Setup::load(&res).map_err(|e| {
-        UsageError(format!(
-            "the FMU resources do not load ({e}); files the layout, components or vehicle refer to are not embedded"
-        ))
-    })?;
-    let inst = Instance::new(setup, &config.token).map_err(|e| UsageError(e.to_string()))?;
+    let inst = package::stage(&pkg, &stage).map_err(package_error)?;
     let vars = &inst.vars;
     if a.list {
-        println!("{:>4}  {:<34} {:<11} {:<10} {:<7} description", "vr", "name", "causality", "variab.", "unit");
+        outln!("{:>4}  {:<34} {:<11} {:<10} {:<7} description", "vr", "name", "causality", "variab.", "unit");
         for v in &vars.list {
             let (c, var) = (v.causality.name(), v.variability.name());
             let start = v.start.map(|s| format!(" (start {s})")).unwrap_or_default();
-            println!("{:>4}  {:<34} {:<11} {:<10} {:<7} {}{start}", v.vr, v.name, c, var, v.unit, v.description);
+            outln!("{:>4}  {:<34} {:<11} {:<10} {:<7} {}{start}", v.vr, v.name, c, var, v.unit, v.description);
         }
         return Ok(());
     }
     let Some(output) = &a.output else { return Err(UsageError("-o FILE.fmu is required".into()).into()) };
-    let plat = platform(a.fmi)?;
+    let plat = package::platform(a.fmi).map_err(package_error)?;
     let lib = find_library(a.lib.as_deref())?;
-    let xml = match a.fmi {
-        2 => description::fmi2(&config, vars, a.stop_time_s),
-        _ => description::fmi3(&config, vars, a.stop_time_s),
-    };
-    let binary = stripped(&lib, &stage)?;
-    // the zip, under a temporary name renamed at the end
-    let mut tmp = output.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = PathBuf::from(tmp);
-    let written = (|| -> Result<()> {
-        let file =
-            std::fs::File::create(&tmp).map_err(|e| UsageError(format!("{}: cannot create: {e}", tmp.display())))?;
-        let mut z = zip::ZipWriter::new(file);
-        let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-        let mut add = |name: &str, bytes: &[u8], mode: u32| -> Result<()> {
-            z.start_file(name, opts.unix_permissions(mode))?;
-            z.write_all(bytes)?;
-            Ok(())
-        };
-        add("modelDescription.xml", xml.as_bytes(), 0o644)?;
-        add(&format!("binaries/{plat}/{model_identifier}.so"), &binary, 0o755)?;
-        for f in [LAYOUT_FILE, COMPONENTS_FILE, VEHICLE_FILE, CONFIG_FILE] {
-            let p = res.join(f);
-            if p.exists() {
-                add(&format!("resources/{f}"), &std::fs::read(&p)?, 0o644)?;
-            }
-        }
-        add("documentation/index.html", description::documentation(&config, vars).as_bytes(), 0o644)?;
-        z.finish()?;
-        Ok(())
-    })();
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, output).with_context(|| format!("writing {}", output.display()))?;
+    let bytes = package::archive(&pkg, &inst, &stage, &lib, a.stop_time_s).map_err(package_error)?;
+    write_file_whole(output, &bytes)?;
     let n = |c: Causality| vars.list.iter().filter(|v| v.causality == c).count();
-    println!(
+    outln!(
         "wrote {}: FMI {}.0 co-simulation, {} part {}, {} inputs, {} parameters, {} outputs, internal step {} ms, binaries/{plat}",
         output.display(),
         a.fmi,
-        config.layout_name,
+        pkg.config.layout_name,
         part.name(),
         n(Causality::Input),
         n(Causality::Parameter),
@@ -251,18 +197,30 @@ pub fn run(a: Args) -> Result<()> {
     Ok(())
 }
 
-/// The library without debug information when `strip` is at hand (a quarter of the size).
-fn stripped(lib: &Path, stage: &Path) -> Result<Vec<u8>> {
-    let copy = stage.join("lib.so");
-    let ok = std::process::Command::new("strip")
-        .arg("--strip-debug")
-        .arg("-o")
-        .arg(&copy)
-        .arg(lib)
-        .stderr(std::process::Stdio::null())
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false);
-    let src = if ok { copy } else { lib.to_path_buf() };
-    std::fs::read(&src).with_context(|| format!("reading {}", src.display()))
+/// A packaging error: bad input (exit code 2) or a file that could not be written (1).
+fn package_error(e: PackageError) -> anyhow::Error {
+    match e {
+        PackageError::Input(m) => UsageError(m).into(),
+        e => e.into(),
+    }
+}
+
+/// Checks `-o FILE.fmu` before any work: a file name ending in .fmu, in an existing folder,
+/// not a folder itself, not an existing file unless `force`.
+fn check_output(o: &Path, force: bool) -> Result<(), UsageError> {
+    let shown = o.display();
+    if o.is_dir() {
+        return Err(UsageError(format!("-o {shown}: is a folder; give the FMU's file name (NAME.fmu)")));
+    }
+    if o.extension().and_then(|e| e.to_str()) != Some("fmu") {
+        return Err(UsageError(format!("-o {shown}: an FMU file name ends in .fmu")));
+    }
+    let parent = o.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(UsageError(format!("-o {shown}: the folder {} does not exist", parent.display())));
+    }
+    if o.exists() && !force {
+        return Err(UsageError(format!("-o {shown}: the file exists; give --force to replace it")));
+    }
+    Ok(())
 }

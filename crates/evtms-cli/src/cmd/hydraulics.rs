@@ -2,7 +2,7 @@
 //! transient).
 
 use crate::UsageError;
-use crate::output::{out_dir, write_json};
+use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_core::units::c_to_k;
 use evtms_io::csv_sink::CsvSink;
@@ -29,11 +29,14 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Also simulate the start-up transient from rest for this long [s] (needs --out)
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
     transient_s: Option<f64>,
     /// Directory for summary.json and, with --transient-s, transient.csv and transient.png/.svg
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -51,32 +54,28 @@ pub fn run(a: Args) -> Result<()> {
     let loaded = load_layout(&a.layout, a.components.as_deref())?;
     let layout = &loaded.layout;
     let temp = c_to_k(a.coolant_temp_c);
-    let dir = a.out.as_deref().map(out_dir).transpose()?;
     let (summary, _) = operating_point(layout, temp)?;
-    if let Some(d) = &dir {
-        write_json(&d.join("summary.json"), &summary)?;
+    if let Some(d) = &a.out {
+        let set = OutputSet::begin(d, a.force)?;
+        write_json(&set.path().join("summary.json"), &summary)?;
         if let Some(s) = a.transient_s {
-            transient(d, layout, temp, s)?;
+            transient(set.path(), layout, temp, s)?;
         }
+        set.commit("hydraulics")?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        print_human(&summary);
+        print_human(&summary)?;
     }
     Ok(())
 }
 
-fn print_human(s: &HydraulicsSummary) {
-    println!(
-        "layout {} at {:.1} °C: {}",
-        s.layout,
-        s.coolant_temp_c,
-        if s.feasible { "feasible" } else { "INFEASIBLE" }
-    );
-    println!("  pump                     cmd   flow (l/min)   Δp (kPa)   η      P_el (W)");
+fn print_human(s: &HydraulicsSummary) -> Result<()> {
+    outln!("layout {} at {:.1} °C: {}", s.layout, s.coolant_temp_c, if s.feasible { "feasible" } else { "INFEASIBLE" });
+    outln!("  pump                     cmd   flow (l/min)   Δp (kPa)   η      P_el (W)");
     for p in &s.pumps {
-        println!(
+        outln!(
             "  {:<22} {:5.3} {:10.2} {:11.2}   {:5.3} {:9.2}{}",
             p.name,
             p.cmd,
@@ -87,14 +86,15 @@ fn print_human(s: &HydraulicsSummary) {
             if p.saturated { "  (at its limit)" } else { "" }
         );
     }
-    println!("  total electric power {:.2} W, hydraulic {:.2} W", s.total_pump_power_w, s.total_hydraulic_power_w);
-    println!("  component                flow (l/min)   Δp (kPa)");
+    outln!("  total electric power {:.2} W, hydraulic {:.2} W", s.total_pump_power_w, s.total_hydraulic_power_w);
+    outln!("  component                flow (l/min)   Δp (kPa)");
     for c in s.components.iter().filter(|c| c.kind != "pipe" && c.kind != "pump") {
-        println!("  {:<22} {:10.2} {:11.2}", c.name, c.flow_lpm, c.dp_kpa);
+        outln!("  {:<22} {:10.2} {:11.2}", c.name, c.flow_lpm, c.dp_kpa);
     }
     for b in s.branches.iter().filter(|b| !b.ok) {
-        println!("  short: {} gets {:.2} l/min, needs {:.2}", b.name, b.flow_lpm, b.min_flow_lpm);
+        outln!("  short: {} gets {:.2} l/min, needs {:.2}", b.name, b.flow_lpm, b.min_flow_lpm);
     }
+    Ok(())
 }
 
 fn transient(dir: &std::path::Path, layout: &evtms_core::circuit::Layout, temp: f64, seconds: f64) -> Result<()> {

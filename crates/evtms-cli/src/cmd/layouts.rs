@@ -32,12 +32,12 @@ enum Sub {
 pub fn run(a: Args) -> Result<()> {
     match a.command {
         None => {
-            println!("| layout | pumps | branches | nodes | description |");
-            println!("|---|---:|---:|---:|---|");
+            outln!("| layout | pumps | branches | nodes | description |");
+            outln!("|---|---:|---:|---:|---|");
             for name in builtin_layout_names() {
                 let l = load_layout(name, None)?.layout;
                 let net = l.network();
-                println!(
+                outln!(
                     "| {} | {} | {} | {} | {} |",
                     l.name,
                     net.pumps.len(),
@@ -50,13 +50,13 @@ pub fn run(a: Args) -> Result<()> {
         }
         Some(Sub::Show { layout, svg, components }) => {
             let l = load_layout(&layout, components.as_deref())?.layout;
-            print!("{}", layout_text(&l));
+            out!("{}", layout_text(&l));
             let path = svg.unwrap_or_else(|| PathBuf::from(format!("{}.svg", l.name)));
             if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
                 out_dir(parent)?;
             }
             write_text(&path, &layout_svg(&l))?;
-            println!("diagram: {}", path.display());
+            outln!("diagram: {}", path.display());
             Ok(())
         }
     }

@@ -1,6 +1,6 @@
 //! `evtms maps`: efficiency and heat-power maps of the motor, the inverter and the drive.
 
-use crate::output::{out_dir, write_text};
+use crate::output::{OutputSet, write_text};
 use anyhow::Result;
 use evtms_core::units::rpm_to_rads;
 use evtms_io::maps::map_to_csv;
@@ -17,11 +17,15 @@ pub struct Args {
     /// Vehicle TOML file (default: the built-in car)
     #[arg(long, value_name = "FILE")]
     vehicle: Option<PathBuf>,
+    /// Replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let cfg = load_vehicle(a.vehicle.as_deref())?;
-    let dir = out_dir(&a.out)?;
+    let set = OutputSet::begin(&a.out, a.force)?;
+    let dir = set.path().to_path_buf();
     let ed = &cfg.edrive;
     let env = &ed.envelope;
     let n_max = env.max_speed_rpm;
@@ -130,7 +134,7 @@ pub fn run(a: Args) -> Result<()> {
             }
         }
     }
-    println!(
+    outln!(
         "drive efficiency peaks at {:.3} ({:.0} rpm, {:.0} N·m); motor map {} × {} points",
         best.0,
         best.1,
@@ -138,6 +142,7 @@ pub fn run(a: Args) -> Result<()> {
         ed.motor.motoring().x().len(),
         ed.motor.motoring().y().len()
     );
-    println!("wrote {} plots, motor_map.csv and inverter_map.csv to {}", written.len(), dir.display());
+    set.commit("maps")?;
+    outln!("wrote {} plots, motor_map.csv and inverter_map.csv to {}", written.len(), a.out.display());
     Ok(())
 }

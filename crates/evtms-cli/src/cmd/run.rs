@@ -2,18 +2,19 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::{out_dir, write_json};
+use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_core::cycle::DriveCycle;
 use evtms_core::tms::coupled::InputTable;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
-use evtms_io::plot::{Panel, Series, line_panels};
+use evtms_io::limits::{MAX_OUTPUT_ROWS, MAX_PLOT_SAMPLES};
+use evtms_io::plot::{Panel, PlotSink, Series, line_panels};
 use evtms_io::tms_inputs::{columns as tms_input_columns, load_tms_inputs};
 use evtms_io::vehicle::VehicleConfig;
 use evtms_io::vehicle::load_vehicle;
-use evtms_solve::sink::{MemorySink, Select, Sink, Tee};
+use evtms_solve::sink::{Select, Sink, Tee};
 use evtms_study::run::{RunSummary, run as run_coupled, run_table};
 
 /// What drives the run.
@@ -49,8 +50,11 @@ pub struct Args {
     /// With --out: plots of the paper's Figure 6 kind (PNG and SVG)
     #[arg(long)]
     plot: bool,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
     /// Output sampling rate of the time series [Hz]
-    #[arg(long, default_value_t = 1.0, value_name = "HZ")]
+    #[arg(long, default_value_t = 1.0, value_name = "HZ", allow_negative_numbers = true)]
     sample_hz: f64,
 }
 
@@ -69,8 +73,21 @@ pub fn run(a: Args) -> Result<()> {
         (None, Some(p)) => Input::Table(load_tms_inputs(p, cond.ambient_c)?, p.display().to_string()),
         (None, None) => return Err(UsageError("give --cycle NAME|FILE or --inputs FILE".into()).into()),
     };
-    let dir = a.out.as_deref().map(out_dir).transpose()?;
-    let mut mem = MemorySink::default();
+    let duration_s = match &source {
+        Input::Cycle(c, _) => c.t_end() - c.t_start(),
+        Input::Table(t, _) => t.time.last().copied().unwrap_or(0.0) - t.time.first().copied().unwrap_or(0.0),
+    };
+    if a.out.is_some() && duration_s * a.sample_hz > MAX_OUTPUT_ROWS {
+        return Err(UsageError(format!(
+            "--sample-hz {}: {duration_s:.0} s at {} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of time series \
+             (the limit, docs/limits.md); lower --sample-hz",
+            a.sample_hz, a.sample_hz
+        ))
+        .into());
+    }
+    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let dir = set.as_ref().map(|s| s.path().to_path_buf());
+    let mut mem = PlotSink::new(MAX_PLOT_SAMPLES, |c| PLOTTED.contains(&c));
     let go = |sink: &mut dyn Sink| match &source {
         Input::Cycle(cycle, vehicle) => run_coupled(&layout, vehicle, cycle, &cond, sink),
         Input::Table(table, name) => run_table(&layout, table, name, &cond, sink),
@@ -118,46 +135,48 @@ pub fn run(a: Args) -> Result<()> {
             written.extend(plot(d, &mem, s)?);
         }
     }
+    if let Some(set) = set {
+        set.commit("run")?;
+    }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(s)?);
+        outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
-        print_human(s);
-        if let Some(d) = &dir {
-            println!("wrote {}: {}", d.display(), written.join(", "));
+        print_human(s)?;
+        if let Some(d) = &a.out {
+            outln!("wrote {}: {}", d.display(), written.join(", "));
         }
     }
     Ok(())
 }
 
-fn print_human(s: &RunSummary) {
-    println!(
+fn print_human(s: &RunSummary) -> Result<()> {
+    outln!(
         "layout {} over {} at {:.1} °C ambient: {}",
         s.layout,
         s.cycle,
         s.ambient_c,
         if s.feasible { "feasible" } else { "INFEASIBLE (minimum flows not reached)" }
     );
-    println!(
+    outln!(
         "  pumps          {:8.1} W mean, {:.1} kJ, efficiency {:.1}…{:.1} %",
         s.pump_power_mean_w,
         s.pump_energy_kj,
         100.0 * s.pump_efficiency_min,
         100.0 * s.pump_efficiency_max
     );
-    println!(
-        "  flow min       {:8.2} l/min motor, {:.2} l/min inverter",
-        s.flow_min_lpm.motor, s.flow_min_lpm.inverter
-    );
-    println!("  warmest motor  {:8.2} °C body, {:.2} °C coolant inlet", s.motor_temp_max_c, s.motor_inlet_temp_max_c);
-    println!(
+    outln!("  flow min       {:8.2} l/min motor, {:.2} l/min inverter", s.flow_min_lpm.motor, s.flow_min_lpm.inverter);
+    outln!("  warmest motor  {:8.2} °C body, {:.2} °C coolant inlet", s.motor_temp_max_c, s.motor_inlet_temp_max_c);
+    outln!(
         "  warmest inv.   {:8.2} °C body, {:.2} °C coolant inlet",
-        s.inverter_temp_max_c, s.inverter_inlet_temp_max_c
+        s.inverter_temp_max_c,
+        s.inverter_inlet_temp_max_c
     );
-    println!(
+    outln!(
         "  derating       {:8.1} s above the inlet limit, smallest margin {:.2} K",
-        s.time_above_derating_s, s.derating_margin_min_k
+        s.time_above_derating_s,
+        s.derating_margin_min_k
     );
-    println!(
+    outln!(
         "  heat           {:8.1} kJ from the drives, {:.1} kJ rejected by the radiator, {:.1} kJ to ambient, \
          {:.1} kJ stored (balance error {:.3} %)",
         s.drive_heat_energy_kj,
@@ -167,11 +186,14 @@ fn print_human(s: &RunSummary) {
         s.energy_balance_error_pct
     );
     let h = &s.htc_max_w_per_k;
-    println!(
+    outln!(
         "  UA max         {:8.0} W/K radiator coolant–core, {:.0} W/K core–air, {:.0} W/K motor, {:.1} W/K inverter",
-        h.radiator_fluid_body, h.radiator_body_air, h.motor_body_fluid, h.inverter_body_fluid
+        h.radiator_fluid_body,
+        h.radiator_body_air,
+        h.motor_body_fluid,
+        h.inverter_body_fluid
     );
-    println!(
+    outln!(
         "  solver         {} steps ({} rejected), {} Jacobians, {:.1} ms wall, {:.0}× real time",
         s.solver.steps,
         s.solver.rejected,
@@ -179,11 +201,27 @@ fn print_human(s: &RunSummary) {
         s.wall_time_s * 1e3,
         s.realtime_factor
     );
+    Ok(())
 }
 
 /// The paper's Figure 6 for one run: wheel power, drive heat against radiator heat rejection,
 /// warmest motor and inverter temperatures; and the coolant side (pump power, flows).
-fn plot(dir: &Path, mem: &MemorySink, s: &RunSummary) -> Result<Vec<String>> {
+/// The columns the figures of `--plot` show.
+const PLOTTED: [&str; 11] = [
+    "time_s",
+    "wheel_power_kw",
+    "drive_heat_kw",
+    "radiator_heat_kw",
+    "motor_body_max_c",
+    "motor_inlet_max_c",
+    "inverter_body_max_c",
+    "inverter_inlet_max_c",
+    "pump_power_w",
+    "motor_flow_min_lpm",
+    "inverter_flow_min_lpm",
+];
+
+fn plot(dir: &Path, mem: &PlotSink, s: &RunSummary) -> Result<Vec<String>> {
     let col = |n: &str| mem.series(n).unwrap_or_default();
     let t = col("time_s");
     let ser = |name: &str, y: Vec<f64>| Series { name: name.into(), x: t.clone(), y };
