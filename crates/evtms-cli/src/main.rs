@@ -104,7 +104,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let usage = e.downcast_ref::<evtms_io::InputError>().is_some() || e.downcast_ref::<UsageError>().is_some();
-            eprintln!("evtms: error: {}", evtms_io::error::one_line(&format!("{e:#}")));
+            eprintln!("evtms: error: {}", evtms_io::error::one_line(&chain_text(&e)));
             if usage { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }
@@ -123,4 +123,21 @@ fn stdout_panics_are_errors() {
         }
         default(info)
     }));
+}
+
+/// The error and its causes joined by `: `, each said once: a cause whose text the message
+/// so far already holds (a solver error wrapped with its own text) is left out.
+fn chain_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let c = cause.to_string();
+        if text.contains(&c) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&c);
+    }
+    text
 }

@@ -23,6 +23,13 @@ impl InputError {
     }
 }
 
+/// A number as a person reads it in a message: `1e200`, not two hundred digits; `1e-8`,
+/// not `0.00000001`.
+pub fn num(v: f64) -> String {
+    let a = v.abs();
+    if v.is_finite() && a != 0.0 && !(1e-3..1e6).contains(&a) { format!("{v:e}") } else { format!("{v}") }
+}
+
 /// Folds a message onto one line.
 pub fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")

@@ -24,7 +24,11 @@ pub fn read_columns(origin: &str, text: &str, names: &[&str]) -> Result<Vec<Vec<
                 return Err(InputError::at(
                     origin,
                     line,
-                    format!("{} = {v}: a measured value must lie within ±{MAX_POINT_MAGNITUDE:e}", names[k]),
+                    format!(
+                        "{} = {}: a measured value must lie within ±{MAX_POINT_MAGNITUDE:e}",
+                        names[k],
+                        crate::error::num(v)
+                    ),
                 ));
             }
             cols[k].push(v);

@@ -67,7 +67,11 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64) -> Result<Inpu
             let col = &headers[i];
             let v = number(origin, line, &rec, i, col)?;
             if !(v.is_finite() && (lo..=hi).contains(&v)) {
-                return Err(InputError::at(origin, line, format!("{col} = {}: must lie in {lo}…{hi}", &rec[i])));
+                return Err(InputError::at(
+                    origin,
+                    line,
+                    format!("{col} = {}: must lie in {}…{}", &rec[i], crate::error::num(lo), crate::error::num(hi)),
+                ));
             }
             Ok(v)
         };

@@ -84,6 +84,42 @@ fn param(origin: &str, text: &str, section: &str, e: ParamError) -> InputError {
     }
 }
 
+/// Upper bounds of the `[vehicle]` parameters (the core checks signs): beyond them no road
+/// vehicle exists and the drive model's Newton iteration would fail with no useful message.
+pub const VEHICLE_UPPER_BOUNDS: [(&str, f64); 10] = [
+    ("mass_kg", 1e5),
+    ("wheel_radius_m", 2.0),
+    ("wheel_inertia_kgm2", 1e3),
+    ("drag_coefficient", 5.0),
+    ("frontal_area_m2", 50.0),
+    ("rolling_f0", 1.0),
+    ("rolling_kv_s2_per_m2", 1.0),
+    ("air_density_kg_per_m3", 10.0),
+    ("gravity_m_per_s2", 100.0),
+    ("standstill_speed_m_per_s", 10.0),
+];
+
+fn plausible(v: &VehicleParams) -> Result<(), ParamError> {
+    let values = [
+        v.mass_kg,
+        v.wheel_radius_m,
+        v.wheel_inertia_kgm2,
+        v.drag_coefficient,
+        v.frontal_area_m2,
+        v.rolling_f0,
+        v.rolling_kv_s2_per_m2,
+        v.air_density_kg_per_m3,
+        v.gravity_m_per_s2,
+        v.standstill_speed_m_per_s,
+    ];
+    for ((key, hi), value) in VEHICLE_UPPER_BOUNDS.iter().zip(values) {
+        if !(value <= *hi) {
+            return Err(ParamError { key: key.to_string(), value, reason: format!("must be at most {hi}") });
+        }
+    }
+    Ok(())
+}
+
 /// Loads a vehicle file (`None`: the built-in vehicle).
 pub fn load_vehicle(path: Option<&Path>) -> Result<VehicleConfig, InputError> {
     let Some(path) = path else { return Ok(VehicleConfig::builtin()) };
@@ -101,6 +137,7 @@ pub fn parse_vehicle(origin: &str, text: &str, base: Option<&Path>) -> Result<Ve
 fn from_file(file: VehicleFile, origin: &str, text: &str, base: Option<&Path>) -> Result<VehicleConfig, InputError> {
     let vehicle = file.vehicle.unwrap_or_default();
     vehicle.validate().map_err(|e| param(origin, text, "vehicle", e))?;
+    plausible(&vehicle).map_err(|e| param(origin, text, "vehicle", e))?;
     let driver = file.driver.unwrap_or_default();
     driver.validate().map_err(|e| param(origin, text, "driver", e))?;
     let motor = file.motor.unwrap_or_default();

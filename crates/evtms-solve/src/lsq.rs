@@ -60,11 +60,14 @@ pub fn least_squares(rows: &[Vec<f64>], b: &[f64]) -> Result<LsqFit, LsqError> {
     let max_abs = |f: &dyn Fn(usize) -> f64| (0..m).map(f).fold(0.0f64, |a, v| a.max(v.abs()));
     let scale: Vec<f64> = (0..n)
         .map(|j| {
-            let big = max_abs(&|i| rows[i][j]).max(1e-300);
-            big * rows.iter().map(|r| (r[j] / big).powi(2)).sum::<f64>().sqrt().max(1e-300)
+            let big = max_abs(&|i| rows[i][j]);
+            if big > 0.0 { big * rows.iter().map(|r| (r[j] / big).powi(2)).sum::<f64>().sqrt() } else { 1.0 }
         })
         .collect();
-    let b_scale = max_abs(&|i| b[i]).max(1e-300);
+    let b_scale = match max_abs(&|i| b[i]) {
+        0.0 => 1.0,
+        m => m,
+    };
     let a = DMatrix::from_fn(m, n, |i, j| rows[i][j] / scale[j]);
     let bv = DVector::from_fn(m, |i, _| b[i] / b_scale);
     if a.iter().chain(bv.iter()).any(|v| !v.is_finite()) {

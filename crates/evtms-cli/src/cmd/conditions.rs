@@ -8,25 +8,25 @@ use std::path::PathBuf;
 #[derive(clap::Args, Debug, Clone)]
 pub struct ConditionArgs {
     /// Ambient temperature [°C] (−40…60; the paper: 45)
-    #[arg(long, default_value_t = 45.0, value_name = "C", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 45.0, value_name = "C", allow_hyphen_values = true)]
     pub ambient_c: f64,
     /// Initial temperature of coolant, bodies and air [°C] (default: ambient; a warm start above it)
-    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    #[arg(long, value_name = "C", allow_hyphen_values = true)]
     pub initial_temp_c: Option<f64>,
     /// Minimum coolant flow of each motor [l/min] (default: the component library's, 8)
-    #[arg(long, value_name = "LPM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "LPM", allow_hyphen_values = true)]
     pub motor_min_flow_lpm: Option<f64>,
     /// Minimum coolant flow of each inverter [l/min] (default: the component library's, 5)
-    #[arg(long, value_name = "LPM", allow_negative_numbers = true)]
+    #[arg(long, value_name = "LPM", allow_hyphen_values = true)]
     pub inverter_min_flow_lpm: Option<f64>,
     /// Motor coolant inlet temperature limit for derating [°C] (default: the library's, 65)
-    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    #[arg(long, value_name = "C", allow_hyphen_values = true)]
     pub motor_max_inlet_c: Option<f64>,
     /// Inverter coolant inlet temperature limit for derating [°C] (default: the library's, 65)
-    #[arg(long, value_name = "C", allow_negative_numbers = true)]
+    #[arg(long, value_name = "C", allow_hyphen_values = true)]
     pub inverter_max_inlet_c: Option<f64>,
     /// Radiator fan command, 0…1 (0: off, as in the paper)
-    #[arg(long, default_value_t = 0.0, value_name = "CMD", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, value_name = "CMD", allow_hyphen_values = true)]
     pub fan: f64,
     /// Derate a wheel's motor torque linearly to zero over 10 K above its motor or inverter inlet limit (off in the paper)
     #[arg(long)]
@@ -38,7 +38,7 @@ pub struct ConditionArgs {
     #[arg(long, value_name = "FILE")]
     pub components: Option<PathBuf>,
     /// Relative tolerance of the integrator (1e-8…1e-3)
-    #[arg(long, default_value_t = 1e-4, value_name = "RTOL", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-4, value_name = "RTOL", allow_hyphen_values = true)]
     pub rtol: f64,
 }
 
@@ -46,7 +46,8 @@ fn check(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), UsageEr
     if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
-        Err(UsageError(format!("--{name} {v}: must lie in {lo}…{hi} {unit}")))
+        use evtms_io::error::num;
+        Err(UsageError(format!("--{name} {v}: must lie in {}…{} {unit}", num(lo), num(hi)).trim_end().to_string()))
     }
 }
 

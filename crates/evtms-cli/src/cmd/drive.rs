@@ -31,7 +31,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Output sampling rate of the time series [Hz]
-    #[arg(long, default_value_t = 10.0, value_name = "HZ", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 10.0, value_name = "HZ", allow_hyphen_values = true)]
     sample_hz: f64,
 }
 

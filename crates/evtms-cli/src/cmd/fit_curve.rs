@@ -31,7 +31,7 @@ enum Kind {
 
 pub fn run(a: Args) -> Result<()> {
     let origin = a.file.display().to_string();
-    let text = std::fs::read_to_string(&a.file).map_err(|e| UsageError(format!("{origin}: cannot read: {e}")))?;
+    let text = evtms_io::limits::read_csv_file(&a.file)?;
     match a.kind {
         Kind::Resistance => {
             let c = read_columns(&origin, &text, &["flow_lpm", "dp_kpa"])?;

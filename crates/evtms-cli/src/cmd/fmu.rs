@@ -47,10 +47,10 @@ pub struct Args {
     #[arg(short = 'o', long = "output", value_name = "FILE.fmu", required_unless_present = "list")]
     output: Option<PathBuf>,
     /// Largest internal integration step [ms] (a communication step is split into equal steps)
-    #[arg(long, default_value_t = 1.0, value_name = "MS", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, value_name = "MS", allow_hyphen_values = true)]
     step_ms: f64,
     /// Default experiment stop time written to the model description [s]
-    #[arg(long, default_value_t = 2075.0, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2075.0, value_name = "S", allow_hyphen_values = true)]
     stop_time_s: f64,
     /// The FMU's shared library (default: libevtms_fmu.so next to the evtms executable)
     #[arg(long, value_name = "FILE")]
@@ -105,9 +105,7 @@ fn components_text(args: &Args, layout_text: &str) -> Result<String> {
         Some(if p.is_relative() { base.join(p) } else { p })
     };
     match args.conditions.components.clone().or_else(from_layout) {
-        Some(p) => {
-            std::fs::read_to_string(&p).map_err(|e| UsageError(format!("{}: cannot read: {e}", p.display())).into())
-        }
+        Some(p) => Ok(evtms_io::limits::read_toml_file(&p)?),
         None => Ok(evtms_io::components::builtin_text().to_string()),
     }
 }
@@ -141,9 +139,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     let loaded = load_layout(&a.layout, a.conditions.components.as_deref())?;
     let vehicle_text = match (&a.conditions.vehicle, part) {
-        (Some(p), Part::Full) => {
-            Some(std::fs::read_to_string(p).map_err(|e| UsageError(format!("{}: cannot read: {e}", p.display())))?)
-        }
+        (Some(p), Part::Full) => Some(evtms_io::limits::read_toml_file(p)?),
         (Some(_), Part::Tms) => {
             return Err(UsageError("--vehicle: part tms has no vehicle (use --part full)".into()).into());
         }

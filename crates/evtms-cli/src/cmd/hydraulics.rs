@@ -23,13 +23,13 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     components: Option<PathBuf>,
     /// Coolant temperature everywhere [°C]
-    #[arg(long, default_value_t = 45.0, value_name = "C", allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 45.0, value_name = "C", allow_hyphen_values = true)]
     coolant_temp_c: f64,
     /// Print the operating point as one JSON object
     #[arg(long)]
     json: bool,
     /// Also simulate the start-up transient from rest for this long [s] (needs --out)
-    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
     transient_s: Option<f64>,
     /// Directory for summary.json and, with --transient-s, transient.csv and transient.png/.svg
     #[arg(long, value_name = "DIR")]
