@@ -81,6 +81,10 @@ impl<'a> Run<'a> {
     /// Runs it to its end (or kills it at the timeout and fails the test).
     pub fn go(self) -> Ran {
         let (args, limit) = (self.args.join(" "), self.timeout_s);
+        if std::env::var_os("HOSTILE_LIST").is_some() {
+            // `HOSTILE_LIST=1 cargo test … -- --nocapture | grep -c '^case: '` counts the cases
+            println!("case: evtms {args}");
+        }
         let start = Instant::now();
         let child = self.spawn();
         wait_bounded(child, limit, &args, start)

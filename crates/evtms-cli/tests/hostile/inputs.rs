@@ -184,3 +184,75 @@ fn output_rows_are_bounded_before_the_run() {
     r.usage(&["--sample-hz 1000", "rows"]);
     only(&d, &["day.csv"]);
 }
+
+#[test]
+fn bad_arguments_of_every_command_are_one_line_usage_errors() {
+    let d = scratch("args");
+    let file = put(&d, "file", "x");
+    let under_file = format!("{file}/sub");
+    std::os::unix::fs::symlink("/dev/zero", d.join("zero.toml")).unwrap();
+    let zero_toml = s(&d.join("zero.toml"));
+    let v_zero_map = put(&d, "v.toml", "[inverter]\nefficiency_map = \"zero.toml\"\n");
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["compare", "--layouts", "B3,B3", "--cycles", "wltc"], &["--layouts", "B3 is given twice"]),
+        (&["compare", "--layouts", "B3", "--cycles", "wltc,wltc"], &["--cycles", "wltc is given twice"]),
+        (&["compare", "--layouts", ",", "--cycles", "wltc"], &["--layouts", "at least one"]),
+        (&["compare", "--layouts", "B3", "--cycles", " "], &["--cycles", "at least one"]),
+        (&["compare", "--layouts", "B3", "--cycles", "wltc,/dev/zero"], &["/dev/zero", "64 MiB"]),
+        (&["compare", "--layouts", "nosuch", "--cycles", "wltc"], &["nosuch"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--plot"], &["--plot needs --out"]),
+        (&["run", "--layout", "B3", "--inputs", "/nonexistent/t.csv"], &["/nonexistent/t.csv", "cannot read"]),
+        (&["run", "--layout", "B3", "--inputs", d.to_str().unwrap()], &["directory"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--out", "."], &["by name"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--out", ".."], &["by name"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--out", &under_file], &["cannot create output directory"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--initial-temp-c", "-1e3"], &["--initial-temp-c"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--motor-max-inlet-c", "1e9"], &["--motor-max-inlet-c"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--inverter-max-inlet-c", "-1"], &["--inverter-max-inlet-c"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--inverter-min-flow-lpm", "0"], &["--inverter-min-flow-lpm"]),
+        (&["run", "--layout", "B3", "--cycle", "wltc", "--vehicle", &v_zero_map], &["zero.toml", "4 MiB"]),
+        (&["drive", "--cycle", "wltc", "--vehicle", &zero_toml], &["zero.toml", "4 MiB"]),
+        (&["hydraulics", "--layout", "B3", "--transient-s", "0", "--out", "x"], &["--transient-s 0"]),
+        (&["hydraulics", "--layout", "B3", "--transient-s", "1e308", "--out", "x"], &["--transient-s"]),
+        (&["hydraulics", "--layout", "B3", "--transient-s", "NaN", "--out", "x"], &["--transient-s NaN"]),
+        (&["hydraulics", "--layout", "B3", "--transient-s", "5"], &["needs --out"]),
+        (&["hydraulics", "--layout", "B3", "--coolant-temp-c", "1e308"], &["--coolant-temp-c"]),
+        (&["hydraulics", "--layout", "B3", "--coolant-temp-c", "NaN"], &["--coolant-temp-c"]),
+        (&["fit-curve", "pump", "/nonexistent.csv"], &["/nonexistent.csv", "cannot read"]),
+        (&["fit-curve", "pump", &file], &["missing column `cmd`"]),
+        (&["fit-curve", "resistance", d.to_str().unwrap()], &["directory"]),
+        (&["fmu", "--layout", "B3", "--fmi", "4", "-o", "x.fmu"], &["--fmi 4", "2 or 3"]),
+        (&["fmu", "--layout", "B3", "--fmi", "0", "-o", "x.fmu"], &["--fmi 0"]),
+        (&["fmu", "--layout", "B3", "--step-ms", "0.01", "-o", "x.fmu"], &["--step-ms 0.01"]),
+        (&["fmu", "--layout", "B3", "--step-ms", "NaN", "-o", "x.fmu"], &["--step-ms NaN"]),
+        (&["fmu", "--layout", "B3", "--stop-time-s", "inf", "-o", "x.fmu"], &["--stop-time-s inf"]),
+        (&["fmu", "--layout", "B3", "--part", "tms", "--drive-input", "torque", "-o", "x.fmu"], &["part tms"]),
+        (&["fmu", "--layout", "B3", "--part", "full", "--vehicle", &zero_toml, "-o", "x.fmu"], &["zero.toml", "4 MiB"]),
+        (&["layouts", "show", "nosuch"], &["nosuch"]),
+        (&["cycles", "--cycle", "nosuch"], &["nosuch", "no built-in cycle"]),
+        (&["cycles", "--cycle", "/dev/full"], &["/dev/full", "64 MiB"]),
+    ];
+    for (args, words) in cases {
+        let r = run(args).go();
+        r.usage(words);
+    }
+    only(&d, &["file", "v.toml", "zero.toml"]);
+}
+
+#[test]
+fn argument_parser_errors_exit_2_without_panic() {
+    for args in [
+        &["run", "--layout", "B3", "--cycle", "wltc", "--inputs", "t.csv"][..],
+        &["run", "--layout", "B3"],
+        &["maps"],
+        &["fmu", "--layout", "B3"],
+        &["fit-curve", "spline", "p.csv"],
+        &["run", "--layout", "B3", "--cycle", "wltc", "--rtol", "abc"],
+        &["drive", "--cycle", "wltc", "--sample-hz", "--json"],
+        &["nosuchcommand"],
+    ] {
+        let r = run(args).go();
+        assert_eq!(r.code, Some(2), "{args:?}: {}", r.stderr);
+        assert!(r.stderr.starts_with("error: ") && !r.stderr.contains("panicked"), "{}", r.stderr);
+    }
+}
