@@ -244,3 +244,16 @@ pub fn write_file_whole(path: &Path, bytes: &[u8]) -> Result<()> {
     crate::interrupt::unregister(&tmp);
     r
 }
+
+/// Refuses a time series of more than [`MAX_OUTPUT_ROWS`] rows (`duration_s` at `sample_hz`)
+/// before the run.
+pub fn check_rows(duration_s: f64, sample_hz: f64) -> Result<(), UsageError> {
+    use evtms_io::limits::MAX_OUTPUT_ROWS;
+    if duration_s * sample_hz > MAX_OUTPUT_ROWS {
+        return Err(UsageError(format!(
+            "--sample-hz {sample_hz}: {duration_s:.0} s at {sample_hz} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of \
+             time series (the limit, docs/limits.md); lower --sample-hz"
+        )));
+    }
+    Ok(())
+}

@@ -113,7 +113,7 @@ fn plausible(v: &VehicleParams) -> Result<(), ParamError> {
         v.standstill_speed_m_per_s,
     ];
     for ((key, hi), value) in VEHICLE_UPPER_BOUNDS.iter().zip(values) {
-        if !(value <= *hi) {
+        if value.is_nan() || value > *hi {
             return Err(ParamError { key: key.to_string(), value, reason: format!("must be at most {hi}") });
         }
     }

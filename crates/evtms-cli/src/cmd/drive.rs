@@ -5,7 +5,7 @@ use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
-use evtms_io::limits::{MAX_OUTPUT_ROWS, MAX_PLOT_SAMPLES};
+use evtms_io::limits::MAX_PLOT_SAMPLES;
 use evtms_io::plot::{Panel, PlotSink, Series, line_panels};
 use evtms_io::vehicle::load_vehicle;
 use evtms_solve::sink::{Sink, Tee};
@@ -43,13 +43,8 @@ pub fn run(a: Args) -> Result<()> {
     let vehicle = load_vehicle(a.vehicle.as_deref())?;
     let opts = DriveOptions { sample_hz: a.sample_hz, ..DriveOptions::default() };
     let duration_s = cycle.t_end() - cycle.t_start();
-    if a.out.is_some() && duration_s * a.sample_hz > MAX_OUTPUT_ROWS {
-        return Err(UsageError(format!(
-            "--sample-hz {}: {duration_s:.0} s at {} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of time series \
-             (the limit, docs/limits.md); lower --sample-hz",
-            a.sample_hz, a.sample_hz
-        ))
-        .into());
+    if a.out.is_some() {
+        crate::output::check_rows(duration_s, a.sample_hz)?;
     }
     let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
     let dir = set.as_ref().map(|s| s.path().to_path_buf());

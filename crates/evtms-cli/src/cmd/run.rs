@@ -9,7 +9,7 @@ use evtms_core::tms::coupled::InputTable;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
-use evtms_io::limits::{MAX_OUTPUT_ROWS, MAX_PLOT_SAMPLES};
+use evtms_io::limits::MAX_PLOT_SAMPLES;
 use evtms_io::plot::{Panel, PlotSink, Series, line_panels};
 use evtms_io::tms_inputs::{columns as tms_input_columns, load_tms_inputs};
 use evtms_io::vehicle::VehicleConfig;
@@ -77,13 +77,8 @@ pub fn run(a: Args) -> Result<()> {
         Input::Cycle(c, _) => c.t_end() - c.t_start(),
         Input::Table(t, _) => t.time.last().copied().unwrap_or(0.0) - t.time.first().copied().unwrap_or(0.0),
     };
-    if a.out.is_some() && duration_s * a.sample_hz > MAX_OUTPUT_ROWS {
-        return Err(UsageError(format!(
-            "--sample-hz {}: {duration_s:.0} s at {} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of time series \
-             (the limit, docs/limits.md); lower --sample-hz",
-            a.sample_hz, a.sample_hz
-        ))
-        .into());
+    if a.out.is_some() {
+        crate::output::check_rows(duration_s, a.sample_hz)?;
     }
     let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
     let dir = set.as_ref().map(|s| s.path().to_path_buf());

@@ -173,8 +173,26 @@ fn interrupted(sig: i32, code: i32, tag: &str, earlier: bool) {
 }
 
 #[test]
-fn sigint_during_writes_leaves_nothing_partial() {
+fn sigint_before_the_writes_leaves_nothing() {
     interrupted(libc::SIGINT, 130, "out-sigint", false);
+}
+
+#[test]
+fn sigint_while_the_time_series_streams_leaves_nothing_partial() {
+    let d = scratch("out-sigint-csv");
+    let out = d.join("o");
+    let child = run(&["run", "--layout", "B3", "--cycle", "wltc", "--sample-hz", "50", "--out", &s(&out)]).spawn();
+    let start = Instant::now();
+    let partial = d.join(format!(".o.evtms-tmp-{}", child.id())).join("timeseries.csv.partial");
+    while std::fs::metadata(&partial).map_or(true, |m| m.len() < 100_000) && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(partial.exists(), "the run was writing its time series");
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let r = wait_bounded(child, 60, "run", start);
+    assert_eq!(r.code, Some(130), "{}", r.stderr);
+    assert!(r.stderr.contains("interrupted (SIGINT)") && r.stderr.contains("removed"), "{}", r.stderr);
+    only(&d, &[]);
 }
 
 #[test]
