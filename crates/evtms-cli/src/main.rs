@@ -104,7 +104,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let usage = e.downcast_ref::<evtms_io::InputError>().is_some() || e.downcast_ref::<UsageError>().is_some();
-            eprintln!("evtms: error: {}", evtms_io::error::one_line(&chain_text(&e)));
+            eprintln!("evtms: error: {}", evtms_io::error::one_line(&output::as_shown(&chain_text(&e))));
             if usage { ExitCode::from(2) } else { ExitCode::from(1) }
         }
     }

@@ -44,6 +44,21 @@ pub fn print_fmt(args: std::fmt::Arguments) -> Result<()> {
 /// The file in every output folder that marks it as evtms results (and says whose).
 pub const MARKER: &str = ".evtms-output.json";
 
+/// Temporary output folders and the folders they stand for, for messages.
+static SHOWN_AS: std::sync::Mutex<Vec<(String, String)>> = std::sync::Mutex::new(Vec::new());
+
+fn shown_as(tmp: &Path, dir: &Path) {
+    let mut v = SHOWN_AS.lock().unwrap_or_else(|p| p.into_inner());
+    v.push((tmp.display().to_string(), dir.display().to_string()));
+}
+
+/// `message` with every temporary output folder replaced by the folder it stands for: an
+/// error while writing `.o.evtms-tmp-7/timeseries.csv` is reported as `o/timeseries.csv`.
+pub fn as_shown(message: &str) -> String {
+    let v = SHOWN_AS.lock().unwrap_or_else(|p| p.into_inner());
+    v.iter().fold(message.to_string(), |m, (tmp, dir)| m.replace(tmp.as_str(), dir))
+}
+
 /// A set of outputs written as a whole: into a temporary folder beside `DIR`, renamed to
 /// `DIR` by [`OutputSet::commit`]. A lock file beside `DIR` keeps a second writer out; a
 /// folder holding an earlier run's results is refused unless `force`, which replaces the
@@ -97,6 +112,7 @@ impl OutputSet {
         set.check_existing(force)?;
         crate::interrupt::register(&set.tmp);
         crate::interrupt::remove(&set.tmp);
+        shown_as(&set.tmp, &set.dir);
         std::fs::create_dir(&set.tmp)
             .map_err(|e| UsageError(format!("{shown}: cannot create output directory ({}: {e})", set.tmp.display())))?;
         set.committed = false;

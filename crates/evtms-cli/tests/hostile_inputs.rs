@@ -45,17 +45,30 @@ pub struct Run<'a> {
     cwd: Option<&'a Path>,
     stdout: Option<Stdio>,
     timeout_s: u64,
+    file_blocks: Option<u64>,
 }
 
 /// A run of `evtms args`.
 pub fn run<S: AsRef<str>>(args: &[S]) -> Run<'static> {
-    Run { args: args.iter().map(|s| s.as_ref().to_string()).collect(), cwd: None, stdout: None, timeout_s: QUICK_S }
+    Run {
+        args: args.iter().map(|s| s.as_ref().to_string()).collect(),
+        cwd: None,
+        stdout: None,
+        timeout_s: QUICK_S,
+        file_blocks: None,
+    }
 }
 
 impl<'a> Run<'a> {
     /// stdout goes to `s` (e.g. `/dev/full`) instead of a pipe.
     pub fn stdout(mut self, s: Stdio) -> Self {
         self.stdout = Some(s);
+        self
+    }
+    /// Limits every file it writes to `blocks` (of the shell's `ulimit -f`), with SIGXFSZ
+    /// ignored: a write past it fails with "File too large", as on a full disk.
+    pub fn file_limit(mut self, blocks: u64) -> Self {
+        self.file_blocks = Some(blocks);
         self
     }
     /// Allows `s` seconds.
@@ -67,7 +80,10 @@ impl<'a> Run<'a> {
     pub fn spawn(self) -> std::process::Child {
         let mut c = Command::new("sh");
         c.arg("-c")
-            .arg(format!("ulimit -v {MEMORY_KIB}; exec \"$0\" \"$@\""))
+            .arg(match self.file_blocks {
+                Some(b) => format!("ulimit -v {MEMORY_KIB}; ulimit -f {b}; trap '' XFSZ; exec \"$0\" \"$@\""),
+                None => format!("ulimit -v {MEMORY_KIB}; exec \"$0\" \"$@\""),
+            })
             .arg(env!("CARGO_BIN_EXE_evtms"))
             .args(&self.args)
             .stdin(Stdio::null())

@@ -1,6 +1,6 @@
 //! The evtms TMS model as a co-simulation FMU (FMI 2.0 and FMI 3.0).
 //!
-//! `evtms fmu --layout B3 --part tms --fmi 3 -o B3.fmu` builds the FMU: a zip with
+//! `evtms fmu --layout B3 --part tms --fmi 3 -o B3.fmu` builds the FMU with [`package`]: a zip with
 //! `modelDescription.xml` (written by [`description`]), this crate's shared library under
 //! `binaries/<platform>/` and, under `resources/`, the layout, the component library, the
 //! vehicle (part `full`) and `evtms-fmu.toml` ([`config`]). An importer loads the library,

@@ -209,3 +209,29 @@ fn layouts_show_writes_its_diagram_whole() {
     run(&["layouts", "show", "nosuch", "--svg", &s(&d.join("x.svg"))]).go().usage(&["nosuch"]);
     only(&d, &["b3.svg"]);
 }
+
+#[test]
+fn a_full_disk_is_an_error_naming_the_final_path_and_leaves_nothing() {
+    // a file-size limit makes every write past it fail, as a full disk does
+    let d = scratch("out-full");
+    let out = d.join("o");
+    let r = run(&["run", "--layout", "B3", "--cycle", "wltc", "--sample-hz", "10", "--out", &s(&out)])
+        .file_limit(200)
+        .timeout(60)
+        .go();
+    r.fails(1, &[&s(&out.join("timeseries.csv")), "File too large"]);
+    assert!(!r.stderr.contains("evtms-tmp"), "the final path, not the temporary one: {}", r.stderr);
+    only(&d, &[]);
+    // an earlier set survives a replacement that fails
+    run(&["hydraulics", "--layout", "B3", "--out", &s(&out)]).go().ok();
+    let before = names(&out);
+    let r = run(&["drive", "--cycle", "wltc", "--out", &s(&out), "--force"]).file_limit(200).timeout(60).go();
+    r.fails(1, &["File too large"]);
+    assert_eq!(names(&out), before);
+    only(&d, &["o"]);
+    // an FMU that does not fit
+    let fmu = d.join("x.fmu");
+    let r = run(&["fmu", "--layout", "B3", "-o", &s(&fmu)]).file_limit(200).timeout(60).go();
+    r.fails(1, &[&s(&fmu), "File too large"]);
+    only(&d, &["o"]);
+}
