@@ -9,8 +9,8 @@ use evtms_fmu::config::Part;
 use evtms_fmu::fmi3;
 use evtms_fmu::testing::stage;
 use evtms_io::layouts::load_layout;
+use evtms_model::{RunConditions, build_with};
 use evtms_solve::{FixedOptions, FixedStepper};
-use evtms_study::run::{RunConditions, build_with};
 use std::ffi::CString;
 use std::hint::black_box;
 

@@ -49,7 +49,7 @@ pub enum DriveInput {
 }
 
 /// Run conditions embedded in the FMU (the start values of its parameters).
-pub use evtms_study::run::ConditionSettings as Conditions;
+pub use evtms_model::ConditionSettings as Conditions;
 
 /// `resources/evtms-fmu.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -3,15 +3,15 @@
 
 use crate::FmuError;
 use crate::config::{DriveInput, Part, Setup};
-use crate::variables::{Causality, InputKind, OutputKind, ParamKind, Role, Starts, Variability, Variables};
+use crate::variables::{Causality, OutputKind, ParamKind, Role, Starts, Variability, Variables};
 use evtms_core::cycle::CycleSegment;
 use evtms_core::powertrain::DriveCommand;
-use evtms_core::system::Observed;
+use evtms_core::schema::InputKind;
 use evtms_core::tms::coupled::{CoupledModel, Source};
-use evtms_core::tms::{TmsInputs, integral};
+use evtms_core::tms::integral;
 use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
-use evtms_solve::{FixedOptions, FixedStepper};
-use evtms_study::run::{RunConditions, build_with, layout_with};
+use evtms_model::{FixedDriver, RunConditions, build_with, layout_with};
+use evtms_solve::FixedOptions;
 
 /// The FMI state of an instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,15 +34,13 @@ pub struct Instance {
     /// the variables
     pub vars: Variables,
     mode: Mode,
-    model: CoupledModel,
-    x: Vec<f64>,
-    stepper: Option<FixedStepper>,
+    /// the model, its state and the one fixed-step driver that steps it
+    driver: FixedDriver,
     /// current time \[s\]
     t: f64,
     t_start: f64,
     inputs: Vec<f64>,
     params: Vec<f64>,
-    out: Vec<f64>,
     /// time and speed set point of the previous communication point (part `full`) \[s, m/s\]
     setpoint_prev: Option<(f64, f64)>,
     flows_changed: bool,
@@ -52,8 +50,6 @@ pub struct Instance {
     input_kinds: Vec<InputKind>,
     /// what each parameter sets, by parameter index
     param_kinds: Vec<ParamKind>,
-    /// `out` holds the outputs at the current time
-    out_valid: bool,
     /// the layout with the flow targets in use (branch minimum flows follow from it)
     layout_now: evtms_core::circuit::Layout,
 }
@@ -79,6 +75,7 @@ impl Instance {
         let cond = setup.config.conditions.to_run();
         let (model, x) = Self::build(&setup, &cond, 0.0);
         let vars = Variables::new(&model, setup.config.part, setup.config.drive_input, &starts(&setup));
+        let driver = Self::driver(&setup, model, x, 0.0, &vars)?;
         let input_kinds = vars
             .list
             .iter()
@@ -98,15 +95,11 @@ impl Instance {
         let mut inst = Self {
             input_kinds,
             param_kinds,
-            out_valid: false,
             inputs: vec![0.0; vars.n_inputs],
             params: vec![0.0; vars.n_params],
-            out: vec![0.0; model.output_names().len()],
             vars,
             mode: Mode::Instantiated,
-            model,
-            x,
-            stepper: None,
+            driver,
             t: 0.0,
             t_start: 0.0,
             setpoint_prev: None,
@@ -124,6 +117,23 @@ impl Instance {
             Part::Tms => build_with(&setup.layout, None, Source::Held, 0.0, cond),
             Part::Full => build_with(&setup.layout, setup.vehicle.as_ref(), Source::DriveHeld, v0, cond),
         }
+    }
+
+    /// The driver of a freshly built model at time `t`.
+    fn driver(
+        setup: &Setup,
+        model: CoupledModel,
+        x: Vec<f64>,
+        t: f64,
+        vars: &Variables,
+    ) -> Result<FixedDriver, FmuError> {
+        let opts = FixedOptions {
+            step: setup.config.step_s,
+            // a speed reference that ramps within the step is explicit time dependence
+            with_ft: setup.config.part == Part::Full && setup.config.drive_input == DriveInput::Speed,
+            ..FixedOptions::default()
+        };
+        FixedDriver::new(model, x, t, opts, vars.inputs.clone()).map_err(|e| FmuError::Solver(e.to_string()))
     }
 
     fn load_starts(&mut self) {
@@ -171,7 +181,7 @@ impl Instance {
             return Err(FmuError::State { call: "setup experiment", mode: self.mode });
         }
         if !start.is_finite() {
-            return Err(FmuError::Value { name: "startTime".into(), value: start, why: "not finite" });
+            return Err(FmuError::Value { name: "startTime".into(), value: start, why: "not finite".into() });
         }
         self.t_start = start;
         self.t = start;
@@ -209,59 +219,40 @@ impl Instance {
         .map(|v| kmh_to_ms(v.max(0.0)))
         .unwrap_or(0.0);
         let (model, x) = Self::build(&self.setup, &cond, v0);
-        self.model = model;
-        self.x = x;
         self.set_min_flows();
         self.t = self.t_start;
         self.setpoint_prev = None;
         self.flows_changed = false;
-        self.apply_inputs(self.t, 0.0);
-        let opts = FixedOptions {
-            step: self.setup.config.step_s,
-            // a speed reference that ramps within the step is explicit time dependence
-            with_ft: self.setup.config.part == Part::Full && self.setup.config.drive_input == DriveInput::Speed,
-            ..FixedOptions::default()
-        };
-        let mut st = FixedStepper::new(&self.model, opts);
-        if let Err(e) = st.prepare(&self.model, self.t, &self.x) {
-            return self.fail(FmuError::Solver(e.to_string()));
+        match Self::driver(&self.setup, model, x, self.t, &self.vars) {
+            Ok(d) => self.driver = d,
+            Err(e) => return self.fail(e),
         }
+        self.apply_inputs(self.t, 0.0);
         self.h = self.setup.config.step_s;
-        self.stepper = Some(st);
-        self.out_valid = false;
         self.mode = Mode::Step;
         Ok(())
     }
 
     /// Applies the input values to the model for the communication step from `t` of length
-    /// `hc` (no allocation).
+    /// `hc` through the driver's one apply function, then what only an FMU has: the ambient
+    /// parameter of part `full`, the set-point ramp, changed flow targets (no allocation).
     fn apply_inputs(&mut self, t: f64, hc: f64) {
+        for (i, &v) in self.inputs.iter().enumerate() {
+            // every value was checked when it was set
+            let _ = self.driver.set_input(i, v);
+        }
+        self.driver.apply_inputs();
+        self.driver.invalidate_outputs();
         let part = self.setup.config.part;
-        let mut u: TmsInputs = self.model.tms.inputs;
-        let mut setpoint = None;
-        let mut torque = [0.0; evtms_core::powertrain::N_WHEELS];
-        let mut brake = 0.0;
-        for (&kind, &val) in self.input_kinds.iter().zip(&self.inputs) {
-            match kind {
-                InputKind::Torque(w) => torque[w] = val,
-                InputKind::BrakeForce => brake = -val.abs(),
-                InputKind::Heat(slot) => u.heat[slot] = val.max(0.0),
-                InputKind::Speed => u.vehicle_speed = kmh_to_ms(val.max(0.0)),
-                InputKind::Ambient => u.ambient = c_to_k(val),
-                InputKind::Fan => u.fan = val.clamp(0.0, 1.0),
-                InputKind::SpeedSetpoint => setpoint = Some(val.max(0.0)),
-                InputKind::PumpCmd(p) => {
-                    self.model.tms.net.pumps[p].cmd_override =
-                        if val.is_finite() && val >= 0.0 { Some(val.min(1.0)) } else { None };
-                }
-            }
-        }
+        let setpoint = self.input(InputKind::SpeedSetpoint).map(|v| v.max(0.0));
+        let ambient = c_to_k(self.param(ParamKind::Ambient));
+        let model = &mut self.driver.model;
         if part == Part::Full {
-            u.ambient = c_to_k(self.param(ParamKind::Ambient));
+            let mut u = model.tms.inputs;
+            u.ambient = ambient;
+            model.set_inputs(u);
         }
-        self.out_valid = false;
-        self.model.set_inputs(u);
-        if let (Some(v), Some(d)) = (setpoint, self.model.drive.as_mut()) {
+        if let (Some(v), Some(d)) = (setpoint, model.drive.as_mut()) {
             // the reference runs from the previous set point to this one over the step: a
             // continuous, piecewise-linear reference one communication step behind the set
             // point (a held or extrapolated one would jump at every communication point and
@@ -273,14 +264,9 @@ impl Instance {
                 DriveCommand::Speed(CycleSegment { t0: t, t1: t + hc, v0, accel, grade0: 0.0, grade_rate: 0.0 });
             self.setpoint_prev = Some((t, v1));
         }
-        if self.setup.config.drive_input == DriveInput::Torque
-            && let Some(d) = self.model.drive.as_mut()
-        {
-            d.command = DriveCommand::Torques { torque, brake_force: brake };
-        }
         if self.flows_changed {
             self.set_min_flows();
-            for (b, br) in self.model.tms.net.branches.iter_mut().enumerate() {
+            for (b, br) in self.driver.model.tms.net.branches.iter_mut().enumerate() {
                 br.min_flow = self.layout_now.branch_min_flow(b);
             }
             self.flows_changed = false;
@@ -312,19 +298,17 @@ impl Instance {
             }
             _ => {}
         }
-        let pump = matches!(role, Role::Input(_, InputKind::PumpCmd(_)));
-        if !pump && !value.is_finite() {
-            return Err(FmuError::Value { name: v.name.clone(), value, why: "not finite" });
+        // inputs: the schema's one policy (reject out-of-range and non-finite values)
+        if let Role::Input(i, _) = role {
+            self.vars.inputs[i].check(value)?;
+        }
+        if !value.is_finite() {
+            return Err(FmuError::Value { name: v.name.clone(), value, why: "not finite".into() });
         }
         let range = match role {
-            Role::Input(_, InputKind::Ambient) | Role::Parameter(_, ParamKind::Ambient | ParamKind::InitialTemp) => {
+            Role::Parameter(_, ParamKind::Ambient | ParamKind::InitialTemp) => {
                 Some((-40.0, 90.0, "must lie in -40…90 °C"))
             }
-            Role::Input(_, InputKind::Heat(_)) => Some((0.0, 1e6, "must lie in 0…1e6 W")),
-            Role::Input(_, InputKind::Speed | InputKind::SpeedSetpoint) => {
-                Some((-400.0, 400.0, "must lie in -400…400 km/h"))
-            }
-            Role::Input(_, InputKind::Fan) => Some((0.0, 1.0, "must lie in 0…1")),
             Role::Parameter(_, ParamKind::MotorMinFlow | ParamKind::InverterMinFlow) => {
                 Some((0.0, 100.0, "must lie in 0…100 l/min"))
             }
@@ -333,7 +317,7 @@ impl Instance {
         if let Some((lo, hi, why)) = range
             && !(lo..=hi).contains(&value)
         {
-            return Err(FmuError::Value { name: v.name.clone(), value, why });
+            return Err(FmuError::Value { name: v.name.clone(), value, why: why.into() });
         }
         match role {
             Role::Input(i, _) => self.inputs[i] = value,
@@ -351,18 +335,16 @@ impl Instance {
     /// Gets a real variable (the outputs are computed at the first get after a step).
     pub fn get_real(&mut self, vr: u32) -> Result<f64, FmuError> {
         let Some(v) = self.vars.get(vr) else { return Err(FmuError::ValueReference(vr)) };
-        if matches!(v.role, Role::Output(OutputKind::Column(_))) && !self.out_valid {
-            self.model.observe(self.t, &self.x, &mut self.out);
-            self.out_valid = true;
-        }
-        let i0 = self.model.tms0() + self.model.tms.integrals();
-        Ok(match v.role {
+        let role = v.role;
+        let d = &mut self.driver;
+        let i0 = d.model.tms0() + d.model.tms.integrals();
+        Ok(match role {
             Role::Time => self.t,
             Role::Input(i, _) => self.inputs[i],
             Role::Parameter(i, _) => self.params[i],
-            Role::Output(OutputKind::Column(c)) => self.out[c],
-            Role::Output(OutputKind::PumpEnergy) => self.x[i0 + integral::PUMP] * 1e-3,
-            Role::Output(OutputKind::DriveHeatEnergy) => self.x[i0 + integral::DRIVE_HEAT] * 1e-3,
+            Role::Output(OutputKind::Column(c)) => d.outputs()[c],
+            Role::Output(OutputKind::PumpEnergy) => d.x[i0 + integral::PUMP] * 1e-3,
+            Role::Output(OutputKind::DriveHeatEnergy) => d.x[i0 + integral::DRIVE_HEAT] * 1e-3,
         })
     }
 
@@ -373,7 +355,7 @@ impl Instance {
             return Err(FmuError::State { call: "do step", mode: self.mode });
         }
         if !(hc.is_finite() && hc > 0.0) {
-            return Err(FmuError::Value { name: "communicationStepSize".into(), value: hc, why: "must be > 0" });
+            return Err(FmuError::Value { name: "communicationStepSize".into(), value: hc, why: "must be > 0".into() });
         }
         if !t.is_finite() || (t - self.t).abs() > 1e-9 * self.t.abs().max(1.0) {
             return Err(FmuError::Time { given: t, expected: self.t });
@@ -391,17 +373,18 @@ impl Instance {
         self.apply_inputs(self.t, hc);
         let h = hc / n;
         self.h = h;
-        let Some(st) = self.stepper.as_mut() else { return Err(FmuError::State { call: "do step", mode: self.mode }) };
         let t0 = self.t;
         for k in 0..n as u64 {
             let tk = t0 + k as f64 * h;
-            if !st.step_by(&self.model, tk, &mut self.x, h) {
+            self.driver.set_time(tk);
+            if self.driver.step_by(h) == evtms_model::StepStatus::Failed {
                 let e = FmuError::Step { t: tk };
                 return self.fail(e);
             }
         }
         self.t = t0 + hc;
-        self.out_valid = false;
+        self.driver.set_time(self.t);
+        self.driver.invalidate_outputs();
         Ok(())
     }
 
@@ -418,15 +401,14 @@ impl Instance {
     pub fn reset(&mut self) {
         let cond = self.setup.config.conditions.to_run();
         let (model, x) = Self::build(&self.setup, &cond, 0.0);
-        self.model = model;
-        self.x = x;
-        self.stepper = None;
+        if let Ok(d) = Self::driver(&self.setup, model, x, 0.0, &self.vars) {
+            self.driver = d;
+        }
         self.t = 0.0;
         self.t_start = 0.0;
         self.setpoint_prev = None;
         self.flows_changed = false;
         self.load_starts();
-        self.out_valid = false;
         self.mode = Mode::Instantiated;
     }
 

@@ -79,7 +79,7 @@ pub enum FmuError {
         /// the value
         value: f64,
         /// the rule
-        why: &'static str,
+        why: std::borrow::Cow<'static, str>,
     },
     /// doStep at another time than the instance's
     #[error("doStep at t = {given} s, but the instance is at t = {expected} s")]
@@ -101,4 +101,15 @@ pub enum FmuError {
     /// an argument of the C API
     #[error("{0}")]
     Argument(String),
+}
+
+impl From<evtms_core::schema::InputRejected> for FmuError {
+    /// The schema's one policy rejected an input value.
+    fn from(e: evtms_core::schema::InputRejected) -> Self {
+        FmuError::Value {
+            name: e.name,
+            value: e.value,
+            why: format!("must lie in {}…{} {}", e.lo, e.hi, e.unit).into(),
+        }
+    }
 }

@@ -2,7 +2,7 @@
 
 use crate::config::{Conditions, DriveInput, FmuConfig, Part, model_identifier, new_token, write_resources};
 use evtms_io::layouts::load_layout;
-use evtms_study::run::RunConditions;
+use evtms_model::RunConditions;
 use std::path::PathBuf;
 
 /// Writes the resources of a built-in layout's FMU into a fresh directory under the system's

@@ -57,26 +57,8 @@ impl Variability {
     }
 }
 
-/// What an input sets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum InputKind {
-    /// heat power of a heated component, by heat input of the model \[W\]
-    Heat(usize),
-    /// vehicle speed (ram air, convection) \[km/h\]
-    Speed,
-    /// vehicle speed set point of the driver model \[km/h\]
-    SpeedSetpoint,
-    /// torque of a motor \[N·m\]
-    Torque(usize),
-    /// friction-brake force, a magnitude \[N\]
-    BrakeForce,
-    /// ambient temperature \[°C\]
-    Ambient,
-    /// radiator fan command 0…1
-    Fan,
-    /// command override of a pump, 0…1 (negative or NaN: flow control)
-    PumpCmd(usize),
-}
+pub use evtms_core::schema::InputKind;
+use evtms_core::schema::InputSpec;
 
 /// What a parameter sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -145,6 +127,8 @@ pub struct Variables {
     pub list: Vec<Variable>,
     /// number of inputs
     pub n_inputs: usize,
+    /// the inputs as the schema declares them (names, units, ranges), in input order
+    pub inputs: Vec<InputSpec>,
     /// number of parameters
     pub n_params: usize,
 }
@@ -255,62 +239,29 @@ impl Variables {
             description: "simulation time".into(),
             role: Role::Time,
         }];
-        let mut inputs: Vec<(String, InputKind, f64, String)> = Vec::new();
-        match part {
-            Part::Tms => {
-                for (slot, h) in model.tms.heat_inputs[..model.tms.n_external_heat].iter().enumerate() {
-                    let who = h.name.trim_end_matches("_heat_w").replace('_', " ");
-                    inputs.push((h.name.clone(), InputKind::Heat(slot), 0.0, format!("heat power of {who}")));
-                }
-                inputs.push(("speed_kmh".into(), InputKind::Speed, 0.0, "vehicle speed (ram air, convection)".into()));
-                inputs.push(("ambient_c".into(), InputKind::Ambient, starts.ambient_c, "ambient temperature".into()));
+        let tms = &model.tms;
+        let mut inputs: Vec<InputSpec> = match part {
+            Part::Tms => evtms_core::schema::tms_inputs(tms, starts.ambient_c),
+            Part::Full if drive_input == DriveInput::Speed => evtms_core::schema::setpoint_inputs(),
+            Part::Full => evtms_core::schema::torque_inputs(),
+        };
+        inputs.extend(evtms_core::schema::common_inputs(tms));
+        for i in &mut inputs {
+            if i.kind == InputKind::Fan {
+                i.start = starts.fan;
             }
-            Part::Full if drive_input == DriveInput::Speed => {
-                inputs.push((
-                    "speed_setpoint_kmh".into(),
-                    InputKind::SpeedSetpoint,
-                    0.0,
-                    "vehicle speed set point of the driver model (the driving cycle)".into(),
-                ));
-            }
-            Part::Full => {
-                for (w, n) in WHEELS.iter().enumerate() {
-                    inputs.push((
-                        format!("torque_{n}_nm"),
-                        InputKind::Torque(w),
-                        0.0,
-                        format!("torque demand of motor {n} (limited by its envelope; negative: regeneration)"),
-                    ));
-                }
-                inputs.push((
-                    "brake_force_n".into(),
-                    InputKind::BrakeForce,
-                    0.0,
-                    "friction-brake force on the car, a magnitude (heats no coolant)".into(),
-                ));
-            }
-        }
-        inputs.push(("fan_cmd".into(), InputKind::Fan, starts.fan, "radiator fan command 0…1 (0: off)".into()));
-        for (p, pump) in model.tms.net.pumps.iter().enumerate() {
-            inputs.push((
-                format!("pump_cmd_{}", pump.name),
-                InputKind::PumpCmd(p),
-                -1.0,
-                format!("command override of {} 0…1; negative: flow control", pump.name),
-            ));
         }
         let n_inputs = inputs.len();
-        for (i, (name, kind, start, description)) in inputs.into_iter().enumerate() {
-            let unit = unit_of(&name);
+        for (i, spec) in inputs.iter().enumerate() {
             list.push(Variable {
                 vr: list.len() as u32,
-                unit: if matches!(kind, InputKind::PumpCmd(_) | InputKind::Fan) { "1" } else { unit },
-                name,
+                unit: spec.unit,
+                name: spec.name.clone(),
                 causality: Causality::Input,
                 variability: Variability::Continuous,
-                start: Some(start),
-                description,
-                role: Role::Input(i, kind),
+                start: Some(spec.start),
+                description: spec.description.clone(),
+                role: Role::Input(i, spec.kind),
             });
         }
         let mut params = vec![
@@ -403,7 +354,7 @@ impl Variables {
                 role: Role::Output(kind),
             });
         }
-        Self { list, n_inputs, n_params }
+        Self { list, n_inputs, n_params, inputs }
     }
 
     /// The variable of a value reference.

@@ -19,6 +19,7 @@ pub mod grid_csv;
 pub mod layouts;
 pub mod limits;
 pub mod maps;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod points;
 pub mod tms_inputs;

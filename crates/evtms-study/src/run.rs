@@ -3,126 +3,19 @@
 //! temperatures starting at ambient).
 
 use crate::drive::SolverSummary;
-use crate::hydraulics::solve_steady;
 use crate::stats_sink::ExtremaSink;
 use evtms_core::circuit::Layout;
 use evtms_core::cycle::DriveCycle;
 use evtms_core::system::{Observed, OdeSystem};
-use evtms_core::tms::TmsModel;
-use evtms_core::tms::coupled::{CoupledModel, Derating, InputTable, Source};
+use evtms_core::tms::coupled::{CoupledModel, InputTable, Source};
 use evtms_core::tms::integral;
-use evtms_core::units::{c_to_k, lpm_to_m3s};
 use evtms_io::vehicle::VehicleConfig;
-use evtms_solve::RosOptions;
 use evtms_solve::run::{RunError, RunOptions, RunReport, run_offline};
 use evtms_solve::sink::{Sink, Tee};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
+
+pub use evtms_model::{ConditionSettings, RunConditions, build, build_with, heat_input_names, layout_with};
 use std::time::Instant;
-
-/// Conditions of a run.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunConditions {
-    /// ambient temperature \[°C\]
-    pub ambient_c: f64,
-    /// initial temperature of everything (`None`: ambient) \[°C\]
-    pub initial_temp_c: Option<f64>,
-    /// minimum coolant flow of each motor (`None`: the component library's) \[l/min\]
-    pub motor_min_flow_lpm: Option<f64>,
-    /// minimum coolant flow of each inverter (`None`: the library's) \[l/min\]
-    pub inverter_min_flow_lpm: Option<f64>,
-    /// motor coolant inlet limit for derating (`None`: the library's) \[°C\]
-    pub motor_max_inlet_c: Option<f64>,
-    /// inverter coolant inlet limit for derating (`None`: the library's) \[°C\]
-    pub inverter_max_inlet_c: Option<f64>,
-    /// radiator fan command (0: off, as in the paper) \[-\]
-    pub fan: f64,
-    /// motor torque derating
-    pub derating: Derating,
-    /// output sampling rate \[Hz\]
-    pub sample_hz: f64,
-    /// integrator settings
-    pub ros: RosOptions,
-}
-
-impl Default for RunConditions {
-    fn default() -> Self {
-        Self {
-            ambient_c: 45.0,
-            initial_temp_c: None,
-            motor_min_flow_lpm: None,
-            inverter_min_flow_lpm: None,
-            motor_max_inlet_c: None,
-            inverter_max_inlet_c: None,
-            fan: 0.0,
-            derating: Derating::default(),
-            sample_hz: 1.0,
-            ros: RosOptions {
-                rtol: 1e-4,
-                atol_scale: 1.0,
-                h_init: 1e-3,
-                h_max: 30.0,
-                h_min: 1e-10,
-                jacobian_max_age: 60,
-                ..Default::default()
-            },
-        }
-    }
-}
-
-/// The run conditions a user sets (command-line options, FMU resources), without the
-/// integrator settings: what [`RunConditions`] is built from, and what can be stored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConditionSettings {
-    /// ambient temperature \[°C\]
-    pub ambient_c: f64,
-    /// initial temperature of everything (absent: ambient) \[°C\]
-    pub initial_temp_c: Option<f64>,
-    /// minimum flow per motor (absent: the component library's) \[l/min\]
-    pub motor_min_flow_lpm: Option<f64>,
-    /// minimum flow per inverter (absent: the library's) \[l/min\]
-    pub inverter_min_flow_lpm: Option<f64>,
-    /// motor inlet derating limit (absent: the library's) \[°C\]
-    pub motor_max_inlet_c: Option<f64>,
-    /// inverter inlet derating limit (absent: the library's) \[°C\]
-    pub inverter_max_inlet_c: Option<f64>,
-    /// radiator fan command 0…1
-    pub fan: f64,
-    /// motor torque derating on
-    pub derating: bool,
-}
-
-impl ConditionSettings {
-    /// From the study's conditions.
-    pub fn from_run(c: &RunConditions) -> Self {
-        Self {
-            ambient_c: c.ambient_c,
-            initial_temp_c: c.initial_temp_c,
-            motor_min_flow_lpm: c.motor_min_flow_lpm,
-            inverter_min_flow_lpm: c.inverter_min_flow_lpm,
-            motor_max_inlet_c: c.motor_max_inlet_c,
-            inverter_max_inlet_c: c.inverter_max_inlet_c,
-            fan: c.fan,
-            derating: c.derating.enabled,
-        }
-    }
-
-    /// To the study's conditions.
-    pub fn to_run(&self) -> RunConditions {
-        let mut c = RunConditions {
-            ambient_c: self.ambient_c,
-            initial_temp_c: self.initial_temp_c,
-            motor_min_flow_lpm: self.motor_min_flow_lpm,
-            inverter_min_flow_lpm: self.inverter_min_flow_lpm,
-            motor_max_inlet_c: self.motor_max_inlet_c,
-            inverter_max_inlet_c: self.inverter_max_inlet_c,
-            fan: self.fan,
-            ..RunConditions::default()
-        };
-        c.derating.enabled = self.derating;
-        c
-    }
-}
 
 /// Minimum flows over the run by component type.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -231,67 +124,6 @@ pub struct RunResult {
     pub initial: Vec<f64>,
     /// loop counters
     pub report: RunReport,
-}
-
-/// The layout with the run's minimum flows and derating limits applied (to the elements of
-/// the report groups `motor` and `inverter`).
-pub fn layout_with(layout: &Layout, c: &RunConditions) -> Layout {
-    let mut l = layout.clone();
-    if let Some(t) = c.motor_max_inlet_c {
-        l.set_group_max_inlet("motor", c_to_k(t));
-    }
-    if let Some(t) = c.inverter_max_inlet_c {
-        l.set_group_max_inlet("inverter", c_to_k(t));
-    }
-    if let Some(q) = c.motor_min_flow_lpm {
-        l.set_group_min_flow("motor", lpm_to_m3s(q));
-    }
-    if let Some(q) = c.inverter_min_flow_lpm {
-        l.set_group_min_flow("inverter", lpm_to_m3s(q));
-    }
-    l
-}
-
-/// Builds the coupled model of `layout` with `vehicle` on `cycle`, and its initial state: every
-/// temperature at the initial temperature, the coolant network at its operating point there.
-pub fn build(
-    layout: &Layout,
-    vehicle: &VehicleConfig,
-    cycle: &DriveCycle,
-    c: &RunConditions,
-) -> (CoupledModel, Vec<f64>) {
-    build_with(layout, Some(vehicle), Source::Cycle(cycle.clone()), cycle.speed()[0], c)
-}
-
-/// Builds a coupled model with any input source: with a vehicle (`Source::Cycle`,
-/// `Source::DriveHeld`: the drive starts at `v0` \[m/s\]) or without (`Source::Held`,
-/// `Source::Table`: the TMS alone), and its initial state as in [`build`].
-pub fn build_with(
-    layout: &Layout,
-    vehicle: Option<&VehicleConfig>,
-    source: Source,
-    v0: f64,
-    c: &RunConditions,
-) -> (CoupledModel, Vec<f64>) {
-    let layout = layout_with(layout, c);
-    let ambient = c_to_k(c.ambient_c);
-    let t0 = c_to_k(c.initial_temp_c.unwrap_or(c.ambient_c));
-    let tms = TmsModel::from_layout(&layout, ambient);
-    let hyd = match solve_steady(&tms.net, vec![t0; tms.net.elements.len()]) {
-        Ok((x, _)) => x,
-        Err(_) => tms.net.initial_state(crate::hydraulics::CMD0),
-    };
-    let xt = tms.initial_state(t0, &hyd);
-    let drive = vehicle.map(|v| v.drive_model());
-    let mut x = drive.as_ref().map(|d| d.initial_state(v0).to_vec()).unwrap_or_default();
-    x.extend(xt);
-    let mut m = CoupledModel::new(drive, tms, source, ambient);
-    m.derating = c.derating;
-    m.fan = c.fan;
-    let mut u = evtms_core::tms::TmsInputs::idle(ambient);
-    u.fan = c.fan;
-    m.set_inputs(u);
-    (m, x)
 }
 
 /// Runs `layout` with `vehicle` over `cycle`, sending samples to `sink`.
@@ -433,12 +265,6 @@ pub fn summarize(
             factorizations: s.factorizations,
         },
     }
-}
-
-/// Names of the heat inputs of `layout`'s model (`ELEMENT_heat_w`), in input order: the heat
-/// columns of a TMS input table.
-pub fn heat_input_names(layout: &Layout) -> Vec<String> {
-    TmsModel::from_layout(layout, c_to_k(45.0)).heat_input_names()
 }
 
 /// Number of states and output columns of a model (for reports).

@@ -1,0 +1,111 @@
+//! The conditions of a run: what a user sets (ambient, initial temperature, minimum flows,
+//! derating limits, fan, derating) and the integrator settings.
+
+use evtms_core::tms::coupled::Derating;
+use evtms_solve::RosOptions;
+use serde::{Deserialize, Serialize};
+
+/// Conditions of a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunConditions {
+    /// ambient temperature \[°C\]
+    pub ambient_c: f64,
+    /// initial temperature of everything (`None`: ambient) \[°C\]
+    pub initial_temp_c: Option<f64>,
+    /// minimum coolant flow of each motor (`None`: the component library's) \[l/min\]
+    pub motor_min_flow_lpm: Option<f64>,
+    /// minimum coolant flow of each inverter (`None`: the library's) \[l/min\]
+    pub inverter_min_flow_lpm: Option<f64>,
+    /// motor coolant inlet limit for derating (`None`: the library's) \[°C\]
+    pub motor_max_inlet_c: Option<f64>,
+    /// inverter coolant inlet limit for derating (`None`: the library's) \[°C\]
+    pub inverter_max_inlet_c: Option<f64>,
+    /// radiator fan command (0: off, as in the paper) \[-\]
+    pub fan: f64,
+    /// motor torque derating
+    pub derating: Derating,
+    /// output sampling rate \[Hz\]
+    pub sample_hz: f64,
+    /// integrator settings
+    pub ros: RosOptions,
+}
+
+impl Default for RunConditions {
+    fn default() -> Self {
+        Self {
+            ambient_c: 45.0,
+            initial_temp_c: None,
+            motor_min_flow_lpm: None,
+            inverter_min_flow_lpm: None,
+            motor_max_inlet_c: None,
+            inverter_max_inlet_c: None,
+            fan: 0.0,
+            derating: Derating::default(),
+            sample_hz: 1.0,
+            ros: RosOptions {
+                rtol: 1e-4,
+                atol_scale: 1.0,
+                h_init: 1e-3,
+                h_max: 30.0,
+                h_min: 1e-10,
+                jacobian_max_age: 60,
+                ..Default::default()
+            },
+        }
+    }
+}
+
+/// The run conditions a user sets (command-line options, FMU resources), without the
+/// integrator settings: what [`RunConditions`] is built from, and what can be stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionSettings {
+    /// ambient temperature \[°C\]
+    pub ambient_c: f64,
+    /// initial temperature of everything (absent: ambient) \[°C\]
+    pub initial_temp_c: Option<f64>,
+    /// minimum flow per motor (absent: the component library's) \[l/min\]
+    pub motor_min_flow_lpm: Option<f64>,
+    /// minimum flow per inverter (absent: the library's) \[l/min\]
+    pub inverter_min_flow_lpm: Option<f64>,
+    /// motor inlet derating limit (absent: the library's) \[°C\]
+    pub motor_max_inlet_c: Option<f64>,
+    /// inverter inlet derating limit (absent: the library's) \[°C\]
+    pub inverter_max_inlet_c: Option<f64>,
+    /// radiator fan command 0…1
+    pub fan: f64,
+    /// motor torque derating on
+    pub derating: bool,
+}
+
+impl ConditionSettings {
+    /// From the study's conditions.
+    pub fn from_run(c: &RunConditions) -> Self {
+        Self {
+            ambient_c: c.ambient_c,
+            initial_temp_c: c.initial_temp_c,
+            motor_min_flow_lpm: c.motor_min_flow_lpm,
+            inverter_min_flow_lpm: c.inverter_min_flow_lpm,
+            motor_max_inlet_c: c.motor_max_inlet_c,
+            inverter_max_inlet_c: c.inverter_max_inlet_c,
+            fan: c.fan,
+            derating: c.derating.enabled,
+        }
+    }
+
+    /// To the study's conditions.
+    pub fn to_run(&self) -> RunConditions {
+        let mut c = RunConditions {
+            ambient_c: self.ambient_c,
+            initial_temp_c: self.initial_temp_c,
+            motor_min_flow_lpm: self.motor_min_flow_lpm,
+            inverter_min_flow_lpm: self.inverter_min_flow_lpm,
+            motor_max_inlet_c: self.motor_max_inlet_c,
+            inverter_max_inlet_c: self.inverter_max_inlet_c,
+            fan: self.fan,
+            ..RunConditions::default()
+        };
+        c.derating.enabled = self.derating;
+        c
+    }
+}
