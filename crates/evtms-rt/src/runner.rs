@@ -157,7 +157,8 @@ impl Inputs {
             let v = link.value(i, t);
             match *input {
                 Input::PumpCmd(p) => {
-                    self.overrides[p] = if v.is_finite() && v >= 0.0 { Some(v.min(1.0)) } else { None };
+                    // in range (the link refused the rest): negative or NaN hands back to flow control
+                    self.overrides[p] = if v >= 0.0 { Some(v) } else { None };
                     continue;
                 }
                 _ if !v.is_finite() => continue,
@@ -168,11 +169,11 @@ impl Inputs {
                 Input::MotorSpeed(w) => self.speed_rpm[w] = v,
                 Input::BrakeForce => self.brake = v.min(0.0),
                 Input::Ambient => {
-                    u.ambient = c_to_k(v.clamp(-40.0, 60.0));
+                    u.ambient = c_to_k(v);
                     m.ambient = u.ambient;
                 }
                 Input::Fan => {
-                    u.fan = v.clamp(0.0, 1.0);
+                    u.fan = v;
                     m.fan = u.fan;
                 }
                 Input::Ignored => {}
