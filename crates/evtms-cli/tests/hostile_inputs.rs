@@ -6,16 +6,22 @@
 //!
 //! The topics are in `tests/hostile/`; this file holds the harness.
 
+#[path = "hostile/components.rs"]
+mod components;
 #[path = "hostile/cycles.rs"]
 mod cycles;
 #[path = "hostile/fmu.rs"]
 mod fmu;
 #[path = "hostile/inputs.rs"]
 mod inputs;
+#[path = "hostile/layouts.rs"]
+mod layouts;
 #[path = "hostile/outputs.rs"]
 mod outputs;
 #[path = "hostile/stdout.rs"]
 mod stdout;
+#[path = "hostile/xil_outputs.rs"]
+mod xil_outputs;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -3,7 +3,7 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::{out_dir, write_json};
+use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_core::tms::coupled::Source;
 use evtms_core::units::kmh_to_ms;
@@ -19,7 +19,6 @@ use evtms_rt::signals::{InputMode, SignalMap};
 use evtms_rt::signals_file::load_signals;
 use evtms_study::run::{build, build_with};
 use serde::Serialize;
-use std::io::Write;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -86,6 +85,9 @@ pub struct Args {
     /// Write report.json and timeseries.csv (1 Hz) to this directory
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
     /// Only report what decides real-time quality on this host (kernel preemption, isolated
     /// cores, CPU governor, steal time, measured wake-up latency of a 1 ms loop); no model run
     #[arg(long)]
@@ -117,9 +119,9 @@ fn check_host_only(a: &Args) -> Result<()> {
     }
     let r = check_host(Duration::from_secs_f64(a.check_host_s));
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        print!("{}", r.to_text());
+        out!("{}", r.to_text());
     }
     Ok(())
 }
@@ -183,6 +185,12 @@ pub fn run(a: Args) -> Result<()> {
         (InputMode::Torque, _) => build_with(&layout, Some(&vehicle), Source::DriveHeld, kmh_to_ms(0.0), &cond),
         _ => build_with(&layout, None, Source::Held, 0.0, &cond),
     };
+    // SIGINT / SIGTERM from here on end the loop at the end of a period (or before it begins);
+    // what was measured is written whole
+    evtms_rt::stop::install();
+    // the output set (temporary folder, lock, refusal of an earlier run's results without
+    // --force) before anything is measured
+    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
     // the host baseline before the link is bound: the peer's datagrams do not pile up meanwhile
     let baseline = (!a.no_host_baseline).then(|| host_baseline(Duration::from_secs_f64(BASELINE_S)));
     let mut link = match (map, a.peer) {
@@ -215,34 +223,33 @@ pub fn run(a: Args) -> Result<()> {
         stop_on_signal: true,
         ..RtOptions::default()
     };
-    let dir = a.out.as_deref().map(out_dir).transpose()?;
     if a.realtime_priority {
         let granted = evtms_rt::pace::realtime_priority();
         eprintln!("evtms: real-time priority: {granted}");
     }
-    // SIGINT / SIGTERM from here on end the loop at the end of a period; what was measured
-    // is written whole
-    evtms_rt::stop::install();
     let t0 = cycle.as_ref().map(|c| c.t_start()).unwrap_or(0.0);
     let edrive = Some(vehicle.edrive.clone());
     let r = vehicle.vehicle.wheel_radius_m;
-    let report = match &dir {
-        Some(d) => {
-            let csv_path = d.join("timeseries.csv");
+    let report = match set {
+        Some(set) => {
+            let csv_path = set.path().join("timeseries.csv");
             let mut csv = CsvSink::create(&csv_path, 1)
                 .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", csv_path.display()))?;
             let rep = run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut csv)?;
-            write_json(&d.join("report.json"), &Summary { run: &rep, host_baseline: baseline.as_ref() })?;
+            write_json(&set.path().join("report.json"), &Summary { run: &rep, host_baseline: baseline.as_ref() })?;
+            // what was measured is put in place whatever ended the run (the end, a signal,
+            // failed steps): the report says which
+            set.commit("rt")?;
             rep
         }
         None => run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut evtms_solve::NullSink)?,
     };
+    let dir = a.out.as_deref();
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&Summary { run: &report, host_baseline: baseline.as_ref() })?);
+        outln!("{}", serde_json::to_string_pretty(&Summary { run: &report, host_baseline: baseline.as_ref() })?);
     } else {
-        print_human(&layout_arg, &report, baseline.as_ref());
+        print_human(&layout_arg, &report, baseline.as_ref())?;
     }
-    let _ = std::io::stdout().flush();
     match report.stop_reason {
         StopReason::Completed => Ok(()),
         StopReason::Signal => {
@@ -270,9 +277,9 @@ fn default_bind(peer: &SocketAddr) -> SocketAddr {
     if peer.is_ipv4() { "127.0.0.1:0".parse().expect("address") } else { "[::1]:0".parse().expect("address") }
 }
 
-fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) {
+fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) -> Result<()> {
     let t = &r.timing;
-    println!(
+    outln!(
         "layout {layout}, inputs: {}, {} states: {:.1} s simulated in {:.2} s wall (pace {}), step {} ms",
         match r.mode {
             InputMode::Cycle => "drive model over the cycle",
@@ -286,19 +293,26 @@ fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) {
         if matches!(r.pace, Pace::Realtime) { "real time" } else { "fast" },
         r.step_ms
     );
-    println!(
+    outln!(
         "  step compute     p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (mean {:.1} µs); with I/O max {:.1} µs",
-        t.compute_p50_us, t.compute_p99_us, t.compute_max_us, t.compute_mean_us, r.loop_timing.compute_max_us
+        t.compute_p50_us,
+        t.compute_p99_us,
+        t.compute_max_us,
+        t.compute_mean_us,
+        r.loop_timing.compute_max_us
     );
     if matches!(r.pace, Pace::Realtime) {
-        println!(
+        outln!(
             "  period jitter    p99 {:.1} µs, max {:.1} µs; overruns {} (longest run {})",
-            t.jitter_p99_us, t.jitter_max_us, t.overruns, t.overrun_run_max
+            t.jitter_p99_us,
+            t.jitter_max_us,
+            t.overruns,
+            t.overrun_run_max
         );
     }
     if let Some(b) = baseline {
         let w = &b.wakeup;
-        println!(
+        outln!(
             "  host baseline    wake-up latency p50 {:.0} µs, p99 {:.0} µs, max {:.0} µs over {:.1} s ({}{})",
             w.p50_us,
             w.p99_us,
@@ -308,9 +322,9 @@ fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) {
             w.steal_pct.map(|p| format!(", steal {p:.2} %")).unwrap_or_default()
         );
     }
-    println!("  steps            {} ({} failed), {} Jacobian refreshes", r.steps, r.failed_steps, r.jacobians);
+    outln!("  steps            {} ({} failed), {} Jacobian refreshes", r.steps, r.failed_steps, r.jacobians);
     if let Some(l) = &r.link {
-        println!(
+        outln!(
             "  link             sent {}, received {} (accepted {}), dropped: malformed {}, wrong sender {}, wrong peer {}, failed authentication {}, wrong session {}, duplicates {}, out of order {}, too far ahead {}, lost {}; {} input values refused; timeouts {}, {:.2} s in safe state",
             l.sent,
             l.rx.received,
@@ -329,8 +343,11 @@ fn print_human(layout: &str, r: &RtReport, baseline: Option<&HostBaseline>) {
             l.safe_state_s
         );
     }
-    println!(
+    outln!(
         "  at the end       warmest motor {:.2} °C, warmest inverter {:.2} °C, pumps {:.1} W",
-        r.motor_body_max_c, r.inverter_body_max_c, r.pump_power_w
+        r.motor_body_max_c,
+        r.inverter_body_max_c,
+        r.pump_power_w
     );
+    Ok(())
 }

@@ -4,7 +4,7 @@
 
 use super::conditions::ConditionArgs;
 use crate::UsageError;
-use crate::output::{ScratchDir, out_dir, write_json};
+use crate::output::{OutputSet, ScratchDir, out_dir, write_json};
 use anyhow::{Context, Result};
 use evtms_core::powertrain::CycleDrive;
 use evtms_core::tms::coupled::Source;
@@ -49,6 +49,9 @@ pub struct Args {
     /// Write comparison.json, the TMS process's timeseries.csv and the reference's to this directory
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    force: bool,
 }
 
 /// One node of a split run (started by `evtms sil`; not for direct use)
@@ -102,14 +105,20 @@ pub fn run(a: Args) -> Result<()> {
     if !(duration.is_finite() && duration > 0.0 && duration <= full + 1e-9) {
         return Err(UsageError(format!("--duration-s {duration}: must lie in (0, {full}] s (the cycle)")).into());
     }
-    let dir = match &a.out {
-        Some(d) => out_dir(d)?,
+    // SIGINT / SIGTERM only ask for a stop: the files being written are removed below (the
+    // nodes, in the same process group on a Ctrl-C, end by themselves)
+    evtms_rt::stop::install();
+    // with --out, an output set (temporary folder, lock, refusal of an earlier run's results
+    // without --force), put in place whole at the end; without, scratch files removed however
+    // the run ends
+    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let dir = match &set {
+        Some(s) => s.path().to_path_buf(),
         None => {
             let d = std::env::temp_dir().join(format!("evtms-sil-{}", std::process::id()));
             out_dir(&d)?
         }
     };
-    // without --out the node files are scratch: removed however the run ends
     let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
     // the reference: the monolithic model with the same fixed step; then the two nodes
     let (mut mono, mut xm) = build(&layout, &vehicle, &cycle, &cond);
@@ -127,13 +136,19 @@ pub fn run(a: Args) -> Result<()> {
     args.extend(["--step-ms".into(), a.step_ms.to_string(), "--duration-s".into(), duration.to_string()]);
     args.extend(a.conditions.to_args());
     let node = NodeCommand { program: std::env::current_exe().context("finding the evtms executable")?, args };
-    let c = run_study(&study, &mut mono, &mut xm, vehicle.vehicle.wheel_radius_m, &node, &dir)?;
+    let c = run_study(&study, &mut mono, &mut xm, vehicle.vehicle.wheel_radius_m, &node, &dir);
+    interrupted(&dir, set.is_some())?;
+    let c = c?;
     let shim_report = c.shim;
     write_json(&dir.join("comparison.json"), &c)?;
+    interrupted(&dir, set.is_some())?;
+    if let Some(set) = set {
+        set.commit("sil")?;
+    }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&c)?);
+        outln!("{}", serde_json::to_string_pretty(&c)?);
     } else {
-        println!(
+        outln!(
             "split {} over {} ({} s, step {} ms, latency {} ms, loss {} %): largest temperature difference {:.4} K ({} at {} s), pump energy {:+.3} %",
             c.layout,
             c.cycle,
@@ -146,13 +161,16 @@ pub fn run(a: Args) -> Result<()> {
             c.temp_diff_time_s,
             c.pump_energy_diff_pct
         );
-        println!(
+        outln!(
             "  shim: {} from drive, {} from tms, {} dropped, {} forwarded",
-            shim_report.from_drive, shim_report.from_tms, shim_report.dropped, shim_report.forwarded
+            shim_report.from_drive,
+            shim_report.from_tms,
+            shim_report.dropped,
+            shim_report.forwarded
         );
         for (role, r) in [("drive", &c.drive), ("tms", &c.tms)] {
             let l = &r["link"];
-            println!(
+            outln!(
                 "  {role:5}: sent {}, accepted {}, lost {}, duplicates {}, out of order {}, retransmits {}, timeouts {}",
                 l["sent"],
                 l["rx"]["accepted"],
@@ -164,11 +182,31 @@ pub fn run(a: Args) -> Result<()> {
             );
         }
         match &a.out {
-            Some(_) => println!("  {:.2} s wall; files in {}", c.wall_s, dir.display()),
-            None => println!("  {:.2} s wall", c.wall_s),
+            Some(d) => outln!("  {:.2} s wall; files in {}", c.wall_s, d.display()),
+            None => outln!("  {:.2} s wall", c.wall_s),
         }
     }
     Ok(())
+}
+
+/// After a SIGINT or SIGTERM: the process ends with 128 + the signal's number; what was being
+/// written (`dir`, the output set's temporary folder and lock, or the scratch folder) is
+/// removed here, since `std::process::exit` runs no destructors.
+fn interrupted(dir: &std::path::Path, with_set: bool) -> Result<()> {
+    let Some(sig) = evtms_rt::stop::requested() else { return Ok(()) };
+    let name = if sig == libc::SIGINT { "SIGINT" } else { "SIGTERM" };
+    let mut temporaries = crate::interrupt::hold();
+    for p in temporaries.drain(..) {
+        crate::interrupt::remove(&p);
+    }
+    drop(temporaries);
+    crate::interrupt::remove(dir);
+    if with_set {
+        eprintln!("evtms: interrupted ({name}): the outputs being written were removed");
+    } else {
+        eprintln!("evtms: interrupted ({name})");
+    }
+    std::process::exit(i32::from(evtms_rt::stop::exit_code(sig)));
 }
 
 /// Runs one node (the `evtms sil-node` subcommand).
