@@ -91,6 +91,11 @@ fn the_files_mutated_hold_numbers() {
     assert!(number_spans(builtin_text()).len() > 80, "{}", number_spans(builtin_text()).len());
     assert!(parse_layout("B3.toml", B3, None, None).is_ok());
     assert!(parse_components("c.toml", builtin_text(), None, None).is_ok());
+    // the known panics name lines that hold their keys (the list follows the library)
+    for (line, key) in KNOWN_LIBRARY_PANICS {
+        let l = builtin_text().lines().nth(line - 1).unwrap_or("");
+        assert!(l.trim_start().starts_with(&format!("{key} =")), "line {line} holds `{key}`: {l}");
+    }
 }
 
 /// 256 cases from a fixed seed (CI sees the same inputs every run); `PROPTEST_CASES` and
@@ -175,7 +180,26 @@ proptest! {
 /// Every number of `text` at every hostile value: the (line, value) pairs for which `load`
 /// panics.
 fn sweep(text: &str, load: impl Fn(&str) + std::panic::RefUnwindSafe) -> Vec<String> {
-    let hostile = ["1e300", "-1e300", "1e-300", "-1.0", "0.0", "nan", "inf", "-inf", "1e-9", "1e9"];
+    let hostile = [
+        "1e300",
+        "-1e300",
+        "1e-300",
+        "-1e-300",
+        "-1.0",
+        "0.0",
+        "nan",
+        "inf",
+        "-inf",
+        "1e-9",
+        "1e9",
+        "1e20",
+        "1e100",
+        "1e200",
+        "1e-20",
+        "1e-100",
+        "5e-324",
+        "1.7976931348623157e308",
+    ];
     let mut panics = Vec::new();
     let spans = number_spans(text);
     std::panic::set_hook(Box::new(|_| {}));
@@ -193,25 +217,40 @@ fn sweep(text: &str, load: impl Fn(&str) + std::panic::RefUnwindSafe) -> Vec<Str
     panics
 }
 
-/// Panics of the model build that the sweep of the library finds today: parameters whose
-/// declared range has no bound where the thermal tables need one (reported for a fix in
-/// `evtms-core`'s parameter declarations; remove each line once it is refused in one line).
-/// A panic not listed here fails the test.
-const KNOWN_LIBRARY_PANICS: &[&str] = &[
-    "line 37 `surface_length_m` = 1e300",
-    "line 38 `air_speed_factor` = 1e300",
-    "line 47 `coil_diameter_mm` = 1e-300",
-    "line 56 `surface_length_m` = 1e300",
-    "line 57 `air_speed_factor` = 1e300",
-    "line 75 `width_mm` = 1e-300",
-    "line 77 `depth_mm` = 1e-300",
-    "line 77 `depth_mm` = 1e-9",
+/// Keys of the built-in library (line, key) at which the sweep finds panics of the model
+/// build today (`Grid2::new(..).expect(..)` in `evtms-core/src/thermal/tables.rs` on a
+/// non-finite table): thermal and geometry parameters of `[motor.thermal]`, `[motor.jacket]`,
+/// `[inverter.thermal]`, `[inverter.cold_plate]` and `[radiator.core]` whose declared range
+/// has no upper bound, or admits values so small (5e-324, 1e-20) that the tables overflow.
+/// Reported for a fix in the core's parameter declarations: remove each entry once its key
+/// is refused in one line. A panic at any other key fails the test, and the random mutations
+/// leave these lines out until then.
+const KNOWN_LIBRARY_PANICS: &[(usize, &str)] = &[
+    (36, "surface_area_m2"),
+    (37, "surface_length_m"),
+    (38, "air_speed_factor"),
+    (44, "channel_width_mm"),
+    (45, "channel_height_mm"),
+    (46, "turns"),
+    (47, "coil_diameter_mm"),
+    (55, "surface_area_m2"),
+    (56, "surface_length_m"),
+    (57, "air_speed_factor"),
+    (63, "channels"),
+    (64, "channel_width_mm"),
+    (65, "channel_height_mm"),
+    (66, "length_mm"),
+    (75, "width_mm"),
+    (77, "depth_mm"),
+    (78, "tubes"),
+    (83, "fin_thickness_mm"),
+    (84, "louver_pitch_mm"),
+    (87, "fin_conductivity_w_per_mk"),
 ];
 
-/// The lines of the library that [`KNOWN_LIBRARY_PANICS`] names (left out of the random
-/// mutations until fixed).
+/// The lines of the library that [`KNOWN_LIBRARY_PANICS`] names.
 fn known_lines() -> Vec<usize> {
-    KNOWN_LIBRARY_PANICS.iter().filter_map(|k| k.split(' ').nth(1)?.parse().ok()).collect()
+    KNOWN_LIBRARY_PANICS.iter().map(|(l, _)| *l).collect()
 }
 
 /// Loads a library text and builds B3's model from it (what `evtms run --components` does).
@@ -235,7 +274,8 @@ fn every_number_of_b3_at_hostile_values_never_panics() {
 
 #[test]
 fn every_number_of_the_library_at_hostile_values_panics_nowhere_new() {
+    let known: Vec<String> = KNOWN_LIBRARY_PANICS.iter().map(|(l, k)| format!("line {l} `{k}` ")).collect();
     let panics = sweep(builtin_text(), library_then_b3);
-    let new: Vec<&String> = panics.iter().filter(|p| !KNOWN_LIBRARY_PANICS.contains(&p.as_str())).collect();
+    let new: Vec<&String> = panics.iter().filter(|p| !known.iter().any(|k| p.starts_with(k.as_str()))).collect();
     assert!(new.is_empty(), "new panics: {new:#?}");
 }

@@ -231,3 +231,43 @@ fn unusual_but_valid_layouts_run() {
     run(&["run", "--layout", &p, "--cycle", &cycle, "--json"]).timeout(60).go().ok();
     run(&["layouts", "show", &p]).go().ok();
 }
+
+/// A layout of `pumps` parallel branches, each a pump serving its own branch and `motors`
+/// motors, closed by a radiator.
+fn parallel_layout(pumps: usize, motors: usize) -> String {
+    let mut t = String::from("name = \"many\"\ndescription = \"parallel strings\"\n");
+    t.push_str("[[node]]\nname = \"a\"\nvolume_l = 0.3\n[[node]]\nname = \"b\"\nvolume_l = 0.3\n");
+    t.push_str("[[branch]]\nname = \"radiator\"\nfrom = \"b\"\nto = \"a\"\nelements = [{ kind = \"radiator\", name = \"radiator\" }]\n");
+    let mut k = 0;
+    for i in 0..pumps {
+        let mut els =
+            vec![format!("{{ kind = \"pump\", name = \"pump_{i}\", model = \"ecp65\", serves = [\"s_{i}\"] }}")];
+        for _ in 0..motors {
+            let wheel = ["FL", "FR", "RL", "RR"][k % 4];
+            els.push(format!("{{ kind = \"motor\", name = \"motor_{k}\", wheel = \"{wheel}\" }}"));
+            k += 1;
+        }
+        t.push_str(&format!(
+            "[[branch]]\nname = \"s_{i}\"\nfrom = \"a\"\nto = \"b\"\nelements = [{}]\n",
+            els.join(", ")
+        ));
+    }
+    t
+}
+
+#[test]
+fn pumps_and_heated_components_are_bounded() {
+    let d = scratch("lay-counts");
+    let cycle = short_cycle(&d);
+    // at both limits (16 pumps, 32 heated components): a valid model, which runs
+    let p = put(&d, "limit.toml", &parallel_layout(16, 2));
+    run(&["hydraulics", "--layout", &p]).go().ok();
+    let r = run(&["run", "--layout", &p, "--cycle", &cycle, "--json"]).timeout(60).go();
+    r.ok();
+    assert!(r.stdout.contains("\"components\": 32"), "32 motors: {}", r.stdout);
+    // one past: refused in one line before the model is built
+    let p = put(&d, "pumps.toml", &parallel_layout(17, 1));
+    run(&["hydraulics", "--layout", &p]).go().usage(&[&p, "17 pumps", "at most 16"]);
+    let p = put(&d, "heated.toml", &parallel_layout(4, 9));
+    run(&["run", "--layout", &p, "--cycle", &cycle]).go().usage(&[&p, "36 heated components", "at most 32"]);
+}
