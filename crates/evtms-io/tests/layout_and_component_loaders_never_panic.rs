@@ -255,10 +255,10 @@ fn known_lines() -> Vec<usize> {
 
 /// Loads a library text and builds B3's model from it (what `evtms run --components` does).
 fn library_then_b3(t: &str) {
-    if let Ok(lib) = parse_components("c.toml", t, None, None) {
-        if let Ok(l) = evtms_io::layouts::parse_layout_text_with("B3.toml", B3, None, lib) {
-            let _ = TmsModel::try_from_layout(&l, 298.15);
-        }
+    if let Ok(lib) = parse_components("c.toml", t, None, None)
+        && let Ok(l) = evtms_io::layouts::parse_layout_text_with("B3.toml", B3, None, lib)
+    {
+        let _ = TmsModel::try_from_layout(&l, 298.15);
     }
 }
 

@@ -120,6 +120,15 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
+    // a signal ends the run promptly, as before, but removes what was being written first
+    // (the nodes, which the signal of a Ctrl-C reaches too, end by themselves)
+    let (watched, with_set) = (dir.clone(), set.is_some());
+    std::thread::spawn(move || {
+        loop {
+            let _ = interrupted(&watched, with_set);
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    });
     // the reference: the monolithic model with the same fixed step; then the two nodes
     let (mut mono, mut xm) = build(&layout, &vehicle, &cycle, &cond);
     let study = SilStudy {
@@ -195,17 +204,20 @@ pub fn run(a: Args) -> Result<()> {
 fn interrupted(dir: &std::path::Path, with_set: bool) -> Result<()> {
     let Some(sig) = evtms_rt::stop::requested() else { return Ok(()) };
     let name = if sig == libc::SIGINT { "SIGINT" } else { "SIGTERM" };
+    // holding the registry waits for a commit under way: the set is then in place, whole
     let mut temporaries = crate::interrupt::hold();
+    let removed = dir.exists();
     for p in temporaries.drain(..) {
         crate::interrupt::remove(&p);
     }
-    drop(temporaries);
     crate::interrupt::remove(dir);
-    if with_set {
+    if with_set && removed {
         eprintln!("evtms: interrupted ({name}): the outputs being written were removed");
     } else {
         eprintln!("evtms: interrupted ({name})");
     }
+    // exit with the registry held: no commit can begin after the removal
+    let _held = temporaries;
     std::process::exit(i32::from(evtms_rt::stop::exit_code(sig)));
 }
 

@@ -38,6 +38,18 @@ fn sil(out: &Path, extra: &[&str]) -> Vec<String> {
     v
 }
 
+/// Sends `sig` to `child` `after_ms` after `path` appears (within 30 s, or fails).
+fn signal_when(path: &Path, after_ms: u64, child: &std::process::Child, sig: i32) {
+    let start = Instant::now();
+    while !path.exists() && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(path.exists(), "{} appeared: the run began writing", path.display());
+    std::thread::sleep(Duration::from_millis(after_ms));
+    // SAFETY: a signal to the child we started.
+    unsafe { libc::kill(child.id() as i32, sig) };
+}
+
 #[test]
 fn rt_out_is_an_output_set() {
     let d = scratch("rt-out");
@@ -77,14 +89,7 @@ fn rt_out_stopped_by_a_signal_puts_what_was_measured_in_place_whole() {
     a[8] = "realtime".into();
     let child = run(&a).spawn();
     let start = Instant::now();
-    let tmp = d.join(format!(".o.evtms-tmp-{}", child.id()));
-    while !tmp.exists() && start.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    assert!(tmp.exists(), "the run began its output set");
-    std::thread::sleep(Duration::from_millis(1500));
-    // SAFETY: a signal to the child we started.
-    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    signal_when(&d.join(format!(".o.evtms-tmp-{}", child.id())), 1500, &child, libc::SIGTERM);
     let r = wait_bounded(child, 30, "rt", start);
     assert_eq!(r.code, Some(143), "{}", r.stderr);
     assert!(r.stderr.contains("stopped by signal") && r.stderr.contains(&s(&out)), "{}", r.stderr);
@@ -145,4 +150,28 @@ fn rt_and_sil_name_a_full_stdout_and_keep_their_results() {
     let out = d.join("s");
     run(&sil(&out, &[])).stdout(full()).timeout(120).go().fails(1, &["stdout"]);
     assert!(out.join("comparison.json").is_file());
+}
+
+#[test]
+fn sil_out_interrupted_leaves_nothing_and_keeps_the_earlier_set() {
+    let d = scratch("sil-out-sig");
+    let out = d.join("o");
+    run(&rt(&out, &[])).timeout(60).go().ok();
+    let before = std::fs::read(out.join("report.json")).unwrap();
+    let mut a = sil(&out, &["--force"]);
+    a[6] = "60".into();
+    let child = run(&a).spawn();
+    let start = Instant::now();
+    // signalled once both nodes have begun writing into the temporary folder
+    signal_when(&d.join(format!(".o.evtms-tmp-{}", child.id())).join("tms"), 100, &child, libc::SIGINT);
+    let r = wait_bounded(child, 10, "sil", start);
+    assert_eq!(r.code, Some(130), "{}", r.stderr);
+    assert!(r.stderr.contains("interrupted (SIGINT)") && r.stderr.contains("removed"), "{}", r.stderr);
+    // the nodes, left without their parent, end without writing anything back
+    let t = Instant::now();
+    while names(&d) != ["o"] && t.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    only(&d, &["o"]);
+    assert_eq!(std::fs::read(out.join("report.json")).unwrap(), before, "the earlier set is intact");
 }
