@@ -105,8 +105,8 @@ pub fn run(a: Args) -> Result<()> {
     if !(duration.is_finite() && duration > 0.0 && duration <= full + 1e-9) {
         return Err(UsageError(format!("--duration-s {duration}: must lie in (0, {full}] s (the cycle)")).into());
     }
-    // SIGINT / SIGTERM only ask for a stop: the files being written are removed below (the
-    // nodes, in the same process group on a Ctrl-C, end by themselves)
+    // SIGINT / SIGTERM only ask for a stop: the nodes are stopped and the files being written
+    // removed by `interrupted`
     evtms_rt::stop::install();
     // with --out, an output set (temporary folder, lock, refusal of an earlier run's results
     // without --force), put in place whole at the end; without, scratch files removed however
@@ -120,8 +120,8 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
-    // a signal ends the run promptly, as before, but removes what was being written first
-    // (the nodes, which the signal of a Ctrl-C reaches too, end by themselves)
+    // a signal ends the run promptly, as before, but stops the nodes and removes what was
+    // being written first
     let (watched, with_set) = (dir.clone(), set.is_some());
     std::thread::spawn(move || {
         loop {
@@ -204,6 +204,12 @@ pub fn run(a: Args) -> Result<()> {
 fn interrupted(dir: &std::path::Path, with_set: bool) -> Result<()> {
     let Some(sig) = evtms_rt::stop::requested() else { return Ok(()) };
     let name = if sig == libc::SIGINT { "SIGINT" } else { "SIGTERM" };
+    // the nodes first (a signal sent to this process alone does not reach them; left
+    // running, they would wait for the shim that is gone)
+    for pid in child_processes() {
+        // SAFETY: a signal to a child process of ours.
+        unsafe { libc::kill(pid, libc::SIGTERM) };
+    }
     // holding the registry waits for a commit under way: the set is then in place, whole
     let mut temporaries = crate::interrupt::hold();
     let removed = dir.exists();
@@ -219,6 +225,21 @@ fn interrupted(dir: &std::path::Path, with_set: bool) -> Result<()> {
     // exit with the registry held: no commit can begin after the removal
     let _held = temporaries;
     std::process::exit(i32::from(evtms_rt::stop::exit_code(sig)));
+}
+
+/// The process ids of this process's children (the two nodes), from `/proc`.
+fn child_processes() -> Vec<i32> {
+    let me = std::process::id().to_string();
+    let Ok(dir) = std::fs::read_dir("/proc") else { return Vec::new() };
+    dir.flatten()
+        .filter_map(|e| {
+            let pid: i32 = e.file_name().to_str()?.parse().ok()?;
+            let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+            // `pid (comm) state ppid …`: the name may hold spaces and parentheses
+            let ppid = stat.rsplit_once(')')?.1.split_whitespace().nth(1)?;
+            (ppid == me).then_some(pid)
+        })
+        .collect()
 }
 
 /// Runs one node (the `evtms sil-node` subcommand).

@@ -38,6 +38,22 @@ fn sil(out: &Path, extra: &[&str]) -> Vec<String> {
     v
 }
 
+/// The number of running `evtms sil-node` processes writing below `dir`.
+fn nodes_of(dir: &Path) -> usize {
+    let want = s(dir);
+    std::fs::read_dir("/proc")
+        .map(|r| {
+            r.flatten()
+                .filter(|e| {
+                    let cmd = std::fs::read(e.path().join("cmdline")).unwrap_or_default();
+                    let cmd = String::from_utf8_lossy(&cmd);
+                    cmd.contains("sil-node") && cmd.contains(&want)
+                })
+                .count()
+        })
+        .unwrap_or(0)
+}
+
 /// Sends `sig` to `child` `after_ms` after `path` appears (within 30 s, or fails).
 fn signal_when(path: &Path, after_ms: u64, child: &std::process::Child, sig: i32) {
     let start = Instant::now();
@@ -167,11 +183,12 @@ fn sil_out_interrupted_leaves_nothing_and_keeps_the_earlier_set() {
     let r = wait_bounded(child, 10, "sil", start);
     assert_eq!(r.code, Some(130), "{}", r.stderr);
     assert!(r.stderr.contains("interrupted (SIGINT)") && r.stderr.contains("removed"), "{}", r.stderr);
-    // the nodes, left without their parent, end without writing anything back
+    // the nodes are stopped with it: none is left running, nothing is written back
     let t = Instant::now();
-    while names(&d) != ["o"] && t.elapsed() < Duration::from_secs(20) {
-        std::thread::sleep(Duration::from_millis(50));
+    while nodes_of(&d) > 0 && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
     }
+    assert_eq!(nodes_of(&d), 0, "sil-node processes left running");
     only(&d, &["o"]);
     assert_eq!(std::fs::read(out.join("report.json")).unwrap(), before, "the earlier set is intact");
 }
