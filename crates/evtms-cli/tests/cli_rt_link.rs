@@ -195,7 +195,7 @@ fn a_keyed_link_takes_the_peer_and_drops_a_spoofer() {
 }
 
 #[test]
-fn a_peer_sending_nan_or_huge_values_is_counted_and_a_failing_model_ends_the_run() {
+fn a_peer_sending_nan_or_out_of_range_values_is_counted_and_the_model_runs_on() {
     let d = tmp_dir("rt-link-values");
     let heat = write(&d, "heat.toml", &format!("{HEAT_INPUTS}[link]\npeer_id = 2\n"));
     // NaN and infinite heat and speed: refused and counted, the model runs on
@@ -210,25 +210,24 @@ fn a_peer_sending_nan_or_huge_values_is_counted_and_a_failing_model_ends_the_run
     assert!(accepted > 0);
     assert_eq!(rep["link"]["rejected_values"].as_u64().unwrap(), 9 * accepted);
     assert_eq!(rep["failed_steps"], 0);
-    // heat of 1e308 W (finite, so taken up until the common range policy): the steps fail, the
-    // failures are flagged in the rows, and the run ends with a non-zero status
+    // heat of 1e308 W, finite but outside the schema's range: refused and counted like NaN
+    // (the common policy), the model runs on; the rows carry the failed-steps flag (all 0)
     let out = d.join("huge");
     let (peer, child, to, err) = rt_with_peer(&heat, "2", &["--out", out.to_str().unwrap()]);
     let mut tx = Sender::with_session(2, 2, None);
     stream(&peer, &mut tx, to, 300, &[1e308; 9]);
     let (code, rep, rest) = finish(child, err);
-    assert_eq!(code, Some(1), "{rest}");
-    assert!(rest.contains("consecutive steps") && rest.contains("failed"), "{rest}");
-    assert_eq!(rep["stop_reason"], "failed_steps");
-    assert_eq!(rep["failed_run_max"], 100);
+    assert_eq!(code, Some(0), "{rest}");
+    let accepted = rep["link"]["rx"]["accepted"].as_u64().unwrap();
+    assert!(accepted > 0);
+    assert_eq!(rep["link"]["rejected_values"].as_u64().unwrap(), 9 * accepted);
+    assert_eq!(rep["failed_steps"], 0);
+    assert!(rep["motor_body_max_c"].as_f64().unwrap() < 100.0, "the 1e308 W never reached the model");
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = header.iter().position(|c| *c == "failed_steps").expect("failed_steps column");
     let flagged: f64 = csv.lines().skip(1).map(|l| l.split(',').nth(col).unwrap().parse::<f64>().unwrap()).sum();
-    assert_eq!(flagged, rep["failed_steps"].as_f64().unwrap());
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
-    assert_eq!(report["stop_reason"], "failed_steps");
+    assert_eq!(flagged, 0.0);
 }
 
 #[cfg(unix)]

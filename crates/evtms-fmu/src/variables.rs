@@ -240,12 +240,19 @@ impl Variables {
             role: Role::Time,
         }];
         let tms = &model.tms;
+        // part `tms`: heat, speed, ambient, fan, pumps; part `full`: the drive's inputs, fan, pumps
         let mut inputs: Vec<InputSpec> = match part {
             Part::Tms => evtms_core::schema::tms_inputs(tms, starts.ambient_c),
-            Part::Full if drive_input == DriveInput::Speed => evtms_core::schema::setpoint_inputs(),
-            Part::Full => evtms_core::schema::torque_inputs(),
+            Part::Full => {
+                let mut v = if drive_input == DriveInput::Speed {
+                    evtms_core::schema::setpoint_inputs()
+                } else {
+                    evtms_core::schema::torque_inputs()
+                };
+                v.extend(evtms_core::schema::common_inputs(tms));
+                v
+            }
         };
-        inputs.extend(evtms_core::schema::common_inputs(tms));
         for i in &mut inputs {
             if i.kind == InputKind::Fan {
                 i.start = starts.fan;

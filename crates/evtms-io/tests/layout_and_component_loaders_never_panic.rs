@@ -225,28 +225,7 @@ fn sweep(text: &str, load: impl Fn(&str) + std::panic::RefUnwindSafe) -> Vec<Str
 /// Reported for a fix in the core's parameter declarations: remove each entry once its key
 /// is refused in one line. A panic at any other key fails the test, and the random mutations
 /// leave these lines out until then.
-const KNOWN_LIBRARY_PANICS: &[(usize, &str)] = &[
-    (36, "surface_area_m2"),
-    (37, "surface_length_m"),
-    (38, "air_speed_factor"),
-    (44, "channel_width_mm"),
-    (45, "channel_height_mm"),
-    (46, "turns"),
-    (47, "coil_diameter_mm"),
-    (55, "surface_area_m2"),
-    (56, "surface_length_m"),
-    (57, "air_speed_factor"),
-    (63, "channels"),
-    (64, "channel_width_mm"),
-    (65, "channel_height_mm"),
-    (66, "length_mm"),
-    (75, "width_mm"),
-    (77, "depth_mm"),
-    (78, "tubes"),
-    (83, "fin_thickness_mm"),
-    (84, "louver_pitch_mm"),
-    (87, "fin_conductivity_w_per_mk"),
-];
+const KNOWN_LIBRARY_PANICS: &[(usize, &str)] = &[];
 
 /// The lines of the library that [`KNOWN_LIBRARY_PANICS`] names.
 fn known_lines() -> Vec<usize> {

@@ -113,7 +113,7 @@ fn unknown_sections_keys_and_wrong_types_are_named() {
         ("named.toml", "[pump]\necp99 = 1\n", &["[pump]", "`ecp99`", "named entries"]),
         ("neg.toml", "[motor]\nvolume_l = -1\n", &["[motor]", "`volume_l`"]),
         ("inf.toml", "[inverter]\nkp1_kpa_per_lpm2 = inf\n", &["[inverter]", "`kp1_kpa_per_lpm2`"]),
-        ("huge.toml", "[radiator.core]\ntubes = 1e300\n", &["[radiator]", "is required"]),
+        ("huge.toml", "[radiator.core]\ntubes = 1e300\n", &["[radiator.core]", "`tubes` = 1e300", "must be ≤ 1000"]),
         ("dup.toml", "[motor]\nvolume_l = 1\nvolume_l = 2\n", &[":3:"]),
         ("syntax.toml", "[motor\nvolume_l = 1\n", &[":1:"]),
         ("binary.toml", "\u{1}\u{2}\u{3}", &[":1:"]),

@@ -22,11 +22,23 @@ pub struct InverterType;
 macro_rules! plate_params {
     ($p:literal) => {
         [
-            ParamSpec::number(concat!($p, "channels"), ParamKind::positive(Unit::SI), "parallel channels"),
-            ParamSpec::number(concat!($p, "channel_width_mm"), ParamKind::positive(Unit::MM), "channel width"),
-            ParamSpec::number(concat!($p, "channel_height_mm"), ParamKind::positive(Unit::MM), "channel (fin) height"),
-            ParamSpec::number(concat!($p, "length_mm"), ParamKind::positive(Unit::MM), "channel length"),
-            ParamSpec::number(concat!($p, "fin_thickness_mm"), ParamKind::positive(Unit::MM), "wall between channels"),
+            ParamSpec::number(concat!($p, "channels"), ParamKind::between(Unit::SI, 1.0, 1000.0), "parallel channels"),
+            ParamSpec::number(
+                concat!($p, "channel_width_mm"),
+                ParamKind::between(Unit::MM, 0.1, 100.0),
+                "channel width",
+            ),
+            ParamSpec::number(
+                concat!($p, "channel_height_mm"),
+                ParamKind::between(Unit::MM, 0.1, 100.0),
+                "channel (fin) height",
+            ),
+            ParamSpec::number(concat!($p, "length_mm"), ParamKind::between(Unit::MM, 1.0, 5000.0), "channel length"),
+            ParamSpec::number(
+                concat!($p, "fin_thickness_mm"),
+                ParamKind::between(Unit::MM, 0.05, 50.0),
+                "wall between channels",
+            ),
             ParamSpec::number(
                 concat!($p, "plate_conductivity_w_per_mk"),
                 ParamKind::positive(Unit::SI),

@@ -20,11 +20,23 @@ pub struct MotorType;
 
 static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
     let jacket = [
-        ParamSpec::number("jacket.channel_width_mm", ParamKind::positive(Unit::MM), "channel width (axial)"),
-        ParamSpec::number("jacket.channel_height_mm", ParamKind::positive(Unit::MM), "channel height (rib height)"),
-        ParamSpec::number("jacket.turns", ParamKind::positive(Unit::SI), "number of turns"),
-        ParamSpec::number("jacket.coil_diameter_mm", ParamKind::positive(Unit::MM), "channel centre diameter"),
-        ParamSpec::number("jacket.rib_thickness_mm", ParamKind::positive(Unit::MM), "rib thickness between turns"),
+        ParamSpec::number("jacket.channel_width_mm", ParamKind::between(Unit::MM, 0.5, 100.0), "channel width (axial)"),
+        ParamSpec::number(
+            "jacket.channel_height_mm",
+            ParamKind::between(Unit::MM, 0.5, 100.0),
+            "channel height (rib height)",
+        ),
+        ParamSpec::number("jacket.turns", ParamKind::between(Unit::SI, 0.5, 100.0), "number of turns"),
+        ParamSpec::number(
+            "jacket.coil_diameter_mm",
+            ParamKind::between(Unit::MM, 20.0, 2000.0),
+            "channel centre diameter",
+        ),
+        ParamSpec::number(
+            "jacket.rib_thickness_mm",
+            ParamKind::between(Unit::MM, 0.1, 50.0),
+            "rib thickness between turns",
+        ),
         ParamSpec::number("jacket.wall_conductivity_w_per_mk", ParamKind::positive(Unit::SI), "housing conductivity"),
     ];
     [&FITTED_PARAMS[..], &THREE_MASS_PARAMS[..], &jacket[..]].concat()

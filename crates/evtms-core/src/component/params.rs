@@ -239,7 +239,7 @@ impl ParamSet {
         let ParamKind::Number { unit, .. } = spec.kind else {
             return Err(ParamError::new(spec.key, "is not a number parameter"));
         };
-        spec.kind.check(v).map_err(|m| ParamError::new(spec.key, format!("= {v} {m}")))?;
+        spec.kind.check(v).map_err(|m| ParamError::new(spec.key, format!("= {} {m}", compact(v))))?;
         self.insert(spec.key, ParamValue::Number(unit.to_si(v)), Some(v));
         Ok(())
     }
@@ -330,4 +330,9 @@ impl ParamSet {
 /// The declaration of `key` in `specs`.
 pub fn find_spec<'a>(specs: &'a [ParamSpec], key: &str) -> Option<&'a ParamSpec> {
     specs.iter().find(|s| s.key == key)
+}
+
+/// A number as a person reads it: plain, or in exponent form when very large or small.
+pub fn compact(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-6..1e9).contains(&v.abs()) { format!("{v:e}") } else { format!("{v}") }
 }

@@ -18,26 +18,31 @@ use std::sync::{Arc, LazyLock};
 pub struct RadiatorType;
 
 static LIBRARY: LazyLock<Vec<ParamSpec>> = LazyLock::new(|| {
-    let mm = |k, d| ParamSpec::number(k, ParamKind::positive(Unit::MM), d);
+    // geometry of automotive cores: outside these the fin and tube correlations do not apply
+    let mm = |k, lo, hi, d| ParamSpec::number(k, ParamKind::between(Unit::MM, lo, hi), d);
     let own = [
         ParamSpec::number(
             "thermal.body_heat_capacity_kj_per_k",
             ParamKind::positive(Unit::KJ_PER_K),
             "heat capacity of tubes, fins and tanks",
         ),
-        mm("core.width_mm", "core width (tube length)"),
-        mm("core.height_mm", "core height"),
-        mm("core.depth_mm", "core depth (air flow length)"),
-        ParamSpec::number("core.tubes", ParamKind::positive(Unit::SI), "flat tubes"),
-        mm("core.tube_pitch_mm", "tube pitch"),
-        mm("core.tube_thickness_mm", "outer tube thickness"),
-        mm("core.tube_wall_mm", "tube wall"),
-        mm("core.fin_pitch_mm", "fin pitch"),
-        mm("core.fin_thickness_mm", "fin thickness"),
-        mm("core.louver_pitch_mm", "louver pitch"),
-        mm("core.louver_length_mm", "louver length"),
-        ParamSpec::number("core.louver_angle_deg", ParamKind::positive(Unit::SI), "louver angle"),
-        ParamSpec::number("core.fin_conductivity_w_per_mk", ParamKind::positive(Unit::SI), "fin conductivity"),
+        mm("core.width_mm", 50.0, 3000.0, "core width (tube length)"),
+        mm("core.height_mm", 50.0, 3000.0, "core height"),
+        mm("core.depth_mm", 5.0, 500.0, "core depth (air flow length)"),
+        ParamSpec::number("core.tubes", ParamKind::between(Unit::SI, 1.0, 1000.0), "flat tubes"),
+        mm("core.tube_pitch_mm", 1.0, 100.0, "tube pitch"),
+        mm("core.tube_thickness_mm", 0.5, 50.0, "outer tube thickness"),
+        mm("core.tube_wall_mm", 0.05, 5.0, "tube wall"),
+        mm("core.fin_pitch_mm", 0.3, 20.0, "fin pitch"),
+        mm("core.fin_thickness_mm", 0.01, 2.0, "fin thickness"),
+        mm("core.louver_pitch_mm", 0.2, 20.0, "louver pitch"),
+        mm("core.louver_length_mm", 0.5, 100.0, "louver length"),
+        ParamSpec::number("core.louver_angle_deg", ParamKind::between(Unit::SI, 5.0, 60.0), "louver angle"),
+        ParamSpec::number(
+            "core.fin_conductivity_w_per_mk",
+            ParamKind::between(Unit::SI, 1.0, 1000.0),
+            "fin conductivity",
+        ),
         ParamSpec::number("core.ram_air_ratio", ParamKind::non_negative(Unit::SI), "face velocity over vehicle speed"),
         ParamSpec::number(
             "core.natural_face_velocity_m_per_s",

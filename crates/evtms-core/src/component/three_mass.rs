@@ -50,15 +50,19 @@ pub const THREE_MASS_PARAMS: [ParamSpec; 9] = [
     ),
     ParamSpec::number("thermal.k_heat_fluid", ParamKind::FRACTION, "share of the losses released in the coolant"),
     ParamSpec::number("thermal.air_volume_l", ParamKind::positive(Unit::LITRE), "air mass around the component"),
-    ParamSpec::number("thermal.surface_area_m2", ParamKind::positive(Unit::SI), "body surface exposed to the air"),
+    ParamSpec::number(
+        "thermal.surface_area_m2",
+        ParamKind::between(Unit::SI, 1e-3, 10.0),
+        "body surface exposed to the air",
+    ),
     ParamSpec::number(
         "thermal.surface_length_m",
-        ParamKind::positive(Unit::SI),
+        ParamKind::between(Unit::SI, 0.01, 5.0),
         "length of that surface along the flow",
     ),
     ParamSpec::number(
         "thermal.air_speed_factor",
-        ParamKind::non_negative(Unit::SI),
+        ParamKind::between(Unit::SI, 0.0, 2.0),
         "local air speed over vehicle speed",
     ),
     ParamSpec::number(
