@@ -61,8 +61,8 @@ fn drive_out_writes_timeseries_summary_and_plots() {
         "wheel_power_kw",
         "torque_FL_nm",
         "motor_speed_RR_rpm",
-        "motor_heat_RL_w",
-        "inverter_heat_FR_w",
+        "motor_RL_heat_w",
+        "inverter_FR_heat_w",
         "battery_power_kw",
     ] {
         assert!(header.split(',').any(|c| c == col), "column {col} in {header}");

@@ -11,8 +11,8 @@ use std::net::{SocketAddr, UdpSocket};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-const HEAT_INPUTS: &str = r#"inputs = ["motor_heat_FL_w", "motor_heat_FR_w", "motor_heat_RL_w", "motor_heat_RR_w",
-  "inverter_heat_FL_w", "inverter_heat_FR_w", "inverter_heat_RL_w", "inverter_heat_RR_w", "speed_kmh"]
+const HEAT_INPUTS: &str = r#"inputs = ["motor_FL_heat_w", "motor_FR_heat_w", "motor_RL_heat_w", "motor_RR_heat_w",
+  "inverter_FL_heat_w", "inverter_FR_heat_w", "inverter_RL_heat_w", "inverter_RR_heat_w", "speed_kmh"]
 outputs = ["motor_body_max_c", "pump_power_w"]
 "#;
 

@@ -64,9 +64,9 @@ fn rt_fast_reports_step_timing() {
 #[test]
 fn bad_rt_and_sil_input_is_a_usage_error() {
     let d = tmp_dir("xil-bad");
-    let unknown = write(&d, "unknown.toml", "inputs = [\"motor_heat_FL_w\", \"warp_drive\"]\n");
+    let unknown = write(&d, "unknown.toml", "inputs = [\"motor_FL_heat_w\", \"warp_drive\"]\n");
     let syntax = write(&d, "syntax.toml", "inputs = [\"ambient_c\"\n");
-    let mixed = write(&d, "mixed.toml", "inputs = [\"motor_heat_FL_w\", \"torque_FL_nm\"]\n");
+    let mixed = write(&d, "mixed.toml", "inputs = [\"motor_FL_heat_w\", \"torque_FL_nm\"]\n");
     let cases: Vec<(Vec<&str>, Vec<&str>)> = vec![
         (vec!["rt", "--layout", "B3", "--cycle", "wltc", "--step-ms", "0"], vec!["--step-ms"]),
         (vec!["rt", "--layout", "B3", "--cycle", "wltc", "--duration-s", "-1"], vec!["--duration-s"]),

@@ -5,7 +5,7 @@
 //!
 //! | name | sets |
 //! |---|---|
-//! | `motor_heat_W_w`, `inverter_heat_W_w` | heat power of a motor / inverter \[W\] |
+//! | `motor_W_heat_w`, `inverter_W_heat_w` | heat power of a motor / inverter \[W\] (the model's input names, as in `tms_inputs.csv` and the FMU) |
 //! | `speed_kmh` | vehicle speed (ram air, body-to-air convection) \[km/h\] |
 //! | `torque_W_nm`, `motor_speed_W_rpm` | measured motor torque and speed (an e-drive bench): the heat follows from the efficiency maps |
 //! | `brake_force_n` | friction-brake force with torques but no speeds (the vehicle model then moves the car) \[N\] |
@@ -15,7 +15,7 @@
 //! | `_` | nothing: a position whose value is not used |
 //!
 //! Output names are the model's output columns (`evtms run --out` writes them all), for
-//! example `motor_FL_body_c`, `flow_loop_FL_lpm`, `power_pump_FL_w`, `motor_heat_FL_w`.
+//! example `motor_FL_body_c`, `flow_loop_FL_lpm`, `power_pump_FL_w`, `motor_FL_heat_w`.
 
 use evtms_core::powertrain::N_WHEELS;
 use serde::Serialize;
@@ -98,7 +98,7 @@ pub enum Input {
 pub enum SignalError {
     /// unknown input name
     #[error(
-        "inputs[{index}] `{name}`: not an input signal (known: motor_heat_W_w, inverter_heat_W_w, speed_kmh, torque_W_nm, motor_speed_W_rpm, brake_force_n, ambient_c, fan_cmd, pump_cmd_P with W in FL FR RL RR and P one of: {pumps}; `_` for a value not used)"
+        "inputs[{index}] `{name}`: not an input signal (known: motor_W_heat_w, inverter_W_heat_w, speed_kmh, torque_W_nm, motor_speed_W_rpm, brake_force_n, ambient_c, fan_cmd, pump_cmd_P with W in FL FR RL RR and P one of: {pumps}; `_` for a value not used)"
     )]
     UnknownInput {
         /// position in the list
@@ -152,10 +152,10 @@ fn wheel_of(s: &str) -> Option<usize> {
 /// Parses an input name.
 pub fn parse_input(name: &str, pumps: &[String]) -> Option<Input> {
     let per_wheel = |prefix: &str, suffix: &str| name.strip_prefix(prefix)?.strip_suffix(suffix).and_then(wheel_of);
-    if let Some(w) = per_wheel("motor_heat_", "_w") {
+    if let Some(w) = per_wheel("motor_", "_heat_w") {
         return Some(Input::MotorHeat(w));
     }
-    if let Some(w) = per_wheel("inverter_heat_", "_w") {
+    if let Some(w) = per_wheel("inverter_", "_heat_w") {
         return Some(Input::InverterHeat(w));
     }
     if let Some(w) = per_wheel("torque_", "_nm") {
@@ -238,7 +238,7 @@ impl SignalMap {
         } else if heat {
             if torque || speeds {
                 return Err(SignalError::Inconsistent(
-                    "heat powers and torques or speeds together: map either the heat (motor_heat_W_w, inverter_heat_W_w) or the bench (torque_W_nm, motor_speed_W_rpm)".into(),
+                    "heat powers and torques or speeds together: map either the heat (motor_W_heat_w, inverter_W_heat_w) or the bench (torque_W_nm, motor_speed_W_rpm)".into(),
                 ));
             }
             InputMode::Heat
@@ -278,7 +278,7 @@ mod tests {
         let pumps = vec!["pump_front".to_string()];
         let cols = vec!["time_s".to_string(), "motor_FL_body_c".to_string()];
         let m = SignalMap::resolve(
-            &cfg(&["motor_heat_FL_w", "ambient_c", "pump_cmd_pump_front"], &["motor_FL_body_c"]),
+            &cfg(&["motor_FL_heat_w", "ambient_c", "pump_cmd_pump_front"], &["motor_FL_body_c"]),
             &pumps,
             &cols,
             false,
@@ -303,12 +303,12 @@ mod tests {
         let pumps = vec!["p1".to_string()];
         let cols = vec!["time_s".to_string()];
         let e = |i: &[&str], o: &[&str], cycle| SignalMap::resolve(&cfg(i, o), &pumps, &cols, cycle).unwrap_err();
-        assert!(matches!(e(&["motor_heat_XX_w"], &[], false), SignalError::UnknownInput { index: 0, .. }));
+        assert!(matches!(e(&["motor_XX_heat_w"], &[], false), SignalError::UnknownInput { index: 0, .. }));
         assert!(matches!(e(&["pump_cmd_p2"], &[], false), SignalError::UnknownInput { .. }));
         assert!(matches!(e(&[], &["nope_c"], false), SignalError::UnknownOutput { index: 0, .. }));
         assert!(matches!(e(&["ambient_c", "ambient_c"], &[], false), SignalError::Duplicate { index: 1, .. }));
-        assert!(matches!(e(&["motor_heat_FL_w"], &[], true), SignalError::Inconsistent(_)));
-        assert!(matches!(e(&["motor_heat_FL_w", "torque_FL_nm"], &[], false), SignalError::Inconsistent(_)));
+        assert!(matches!(e(&["motor_FL_heat_w"], &[], true), SignalError::Inconsistent(_)));
+        assert!(matches!(e(&["motor_FL_heat_w", "torque_FL_nm"], &[], false), SignalError::Inconsistent(_)));
         assert!(matches!(e(&["torque_FL_nm", "motor_speed_FL_rpm"], &[], false), SignalError::Inconsistent(_)));
     }
 }

@@ -32,8 +32,8 @@ pub const TMS_ID: u32 = 2;
 
 /// What the drive node sends: the TMS inputs of the coupled model.
 pub fn drive_outputs() -> Vec<String> {
-    let mut v: Vec<String> = WHEELS.iter().map(|w| format!("motor_heat_{w}_w")).collect();
-    v.extend(WHEELS.iter().map(|w| format!("inverter_heat_{w}_w")));
+    let mut v: Vec<String> = WHEELS.iter().map(|w| format!("motor_{w}_heat_w")).collect();
+    v.extend(WHEELS.iter().map(|w| format!("inverter_{w}_heat_w")));
     v.push("speed_kmh".into());
     v
 }

@@ -62,7 +62,7 @@ fn bench_torque_and_speed_become_the_maps_heat() {
 
 #[test]
 fn a_silent_peer_puts_the_pumps_at_full_command() {
-    let (mut m, mut x, mut link, peer) = setup(vec!["motor_heat_FL_w".into(), "ambient_c".into()], 0.05);
+    let (mut m, mut x, mut link, peer) = setup(vec!["motor_FL_heat_w".into(), "ambient_c".into()], 0.05);
     send(&peer, link.local_addr().unwrap(), 0, 0.0, &[1500.0, 40.0]);
     std::thread::sleep(Duration::from_millis(10));
     let mut mem = MemorySink::default();

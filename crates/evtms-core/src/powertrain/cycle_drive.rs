@@ -85,10 +85,10 @@ pub fn drive_output_names() -> Vec<String> {
         v.push(format!("motor_speed_{w}_rpm"));
     }
     for w in WHEEL_NAMES {
-        v.push(format!("motor_heat_{w}_w"));
+        v.push(format!("motor_{w}_heat_w"));
     }
     for w in WHEEL_NAMES {
-        v.push(format!("inverter_heat_{w}_w"));
+        v.push(format!("inverter_{w}_heat_w"));
     }
     v.push("torque_limited".into());
     v
