@@ -3,12 +3,11 @@
 //! Jacobian refreshed one colour per step on a schedule, and a bounded cost per step: no
 //! allocation, no locks, no I/O, no iteration whose count depends on the state.
 //!
-//! [`run_fixed`] drives a [`Scheduled`] model over an interval with fixed steps and sends
-//! samples to a [`Sink`], for verification against the adaptive [`crate::run_offline`].
+//! The loop around it is the one fixed-step driver of `evtms-model` (`FixedDriver`, and its
+//! `run_fixed` that verifies it against the adaptive [`crate::run_offline`]).
 
 use crate::rosenbrock::{Method, RosOptions, RosStats, Rosenbrock, SolveError};
-use crate::sink::Sink;
-use evtms_core::system::{Observed, OdeSystem, Scheduled};
+use evtms_core::system::OdeSystem;
 
 /// Settings of the fixed-step integrator.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -95,78 +94,4 @@ impl FixedStepper {
     pub fn jacobian_colors(&self) -> usize {
         self.ros.jacobian_colors()
     }
-}
-
-/// Counters of a fixed-step run.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct FixedReport {
-    /// steps taken
-    pub steps: usize,
-    /// steps that could not be taken (singular matrix or non-finite state)
-    pub failed: usize,
-    /// samples sent to the sink
-    pub samples: usize,
-    /// integrator counters
-    pub stats: RosStats,
-}
-
-/// Integrates `model` from `t0` to `t_end` with fixed steps (the last one shortened to land
-/// on `t_end`), entering the model's input intervals at their breakpoints and sampling every
-/// `sample_dt` (at the step ends nearest to the sample times; `None`: no samples).
-pub fn run_fixed<M: Scheduled + Observed>(
-    model: &mut M,
-    x: &mut [f64],
-    t0: f64,
-    t_end: f64,
-    opts: FixedOptions,
-    sample_dt: Option<f64>,
-    sink: &mut dyn Sink,
-) -> Result<FixedReport, crate::run::RunError> {
-    let mut stepper = FixedStepper::new(model, opts);
-    let names = model.output_names();
-    let mut out = vec![0.0; names.len()];
-    sink.begin(&names)?;
-    let mut report = FixedReport::default();
-    let mut breakpoint = model.enter_interval(t0);
-    stepper.prepare(model, t0, x).map_err(crate::run::RunError::from)?;
-    let h = opts.step;
-    let mut k: u64 = 0;
-    let mut t = t0;
-    let mut next_sample = t0;
-    let mut record = |t: f64, x: &[f64], m: &M, next: &mut f64, report: &mut FixedReport| -> std::io::Result<()> {
-        if let Some(dt) = sample_dt
-            && t >= *next - 0.5 * h
-        {
-            m.observe(t, x, &mut out);
-            sink.record(&out)?;
-            report.samples += 1;
-            *next = t0 + report.samples as f64 * dt;
-        }
-        Ok(())
-    };
-    record(t, x, model, &mut next_sample, &mut report)?;
-    while t < t_end - 1e-9 * h {
-        if t >= breakpoint - 1e-9 * h.max(breakpoint.abs() * 1e-12) {
-            breakpoint = model.enter_interval(t);
-        }
-        let h_now = h.min(t_end - t);
-        let ok = if h_now < h * (1.0 - 1e-9) {
-            // the last, shorter step: a stepper of its own size (setup cost once per run)
-            let mut last = FixedStepper::new(model, FixedOptions { step: h_now, ..opts });
-            last.prepare(model, t, x).map_err(crate::run::RunError::from)?;
-            last.step(model, t, x)
-        } else {
-            stepper.step(model, t, x)
-        };
-        if !ok {
-            report.failed += 1;
-        }
-        k += 1;
-        t = if h_now < h { t_end } else { t0 + k as f64 * h };
-        report.steps += 1;
-        record(t, x, model, &mut next_sample, &mut report)?;
-    }
-    sink.end()?;
-    report.stats = stepper.stats();
-    Ok(report)
 }

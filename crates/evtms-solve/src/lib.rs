@@ -11,7 +11,7 @@
 //! - [`run::run_offline`]: the offline loop (breakpoint to breakpoint, outputs to a
 //!   [`sink::Sink`]).
 //! - [`fixed::FixedStepper`]: the same stages with a fixed step and a Jacobian refreshed one
-//!   colour per step, for real time and co-simulation; [`fixed::run_fixed`] to verify it.
+//!   colour per step, for real time and co-simulation (the loop around it: `evtms-model`'s driver).
 //!
 //! ```
 //! use evtms_core::system::{OdeSystem, Pattern, StateInfo, StateKind};
@@ -40,7 +40,7 @@ pub mod sink;
 pub mod sparse;
 pub mod test_models;
 
-pub use fixed::{FixedOptions, FixedStepper, run_fixed};
+pub use fixed::{FixedOptions, FixedStepper};
 pub use rosenbrock::{RosOptions, Rosenbrock, SolveError};
 pub use run::{RunOptions, RunReport, run_offline};
 pub use sink::{MemorySink, NullSink, Sink};

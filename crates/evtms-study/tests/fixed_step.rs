@@ -4,7 +4,8 @@ use evtms_core::tms::integral;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
 use evtms_io::vehicle::VehicleConfig;
-use evtms_solve::{FixedOptions, NullSink, run_fixed};
+use evtms_model::{FixedDriver, run_fixed};
+use evtms_solve::{FixedOptions, NullSink};
 use evtms_study::run::{RunConditions, build, run};
 use evtms_study::stats_sink::ExtremaSink;
 
@@ -15,10 +16,13 @@ fn fixed_1ms_steps_agree_with_the_adaptive_run_over_wltc() {
     let cycle = load_cycle("wltc").unwrap();
     let cond = RunConditions::default();
     let adaptive = run(&layout, &vehicle, &cycle, &cond, &mut NullSink).unwrap().summary;
-    let (mut m, mut x) = build(&layout, &vehicle, &cycle, &cond);
+    let (m, x) = build(&layout, &vehicle, &cycle, &cond);
     let mut ext = ExtremaSink::default();
     let opts = FixedOptions { step: 1e-3, ..FixedOptions::default() };
-    let rep = run_fixed(&mut m, &mut x, cycle.t_start(), cycle.t_end(), opts, Some(1.0), &mut ext).unwrap();
+    // the one fixed-step driver, with no inputs from outside (the cycle drives the model)
+    let mut d = FixedDriver::new(m, x, cycle.t_start(), opts, Vec::new()).unwrap();
+    let rep = run_fixed(&mut d, cycle.t_end(), Some(1.0), &mut ext).unwrap();
+    let (m, x) = (&d.model, &d.x);
     assert_eq!(rep.failed, 0);
     assert_eq!(rep.steps, 1_800_000);
     for (col, a) in [
@@ -54,10 +58,11 @@ fn fixed_10ms_steps_stay_stable_and_close() {
     let cycle = load_cycle("artemis-urban").unwrap();
     let cond = RunConditions::default();
     let adaptive = run(&layout, &vehicle, &cycle, &cond, &mut NullSink).unwrap().summary;
-    let (mut m, mut x) = build(&layout, &vehicle, &cycle, &cond);
+    let (m, x) = build(&layout, &vehicle, &cycle, &cond);
     let mut ext = ExtremaSink::default();
     let opts = FixedOptions { step: 1e-2, ..FixedOptions::default() };
-    let rep = run_fixed(&mut m, &mut x, cycle.t_start(), cycle.t_end(), opts, Some(1.0), &mut ext).unwrap();
+    let mut d = FixedDriver::new(m, x, cycle.t_start(), opts, Vec::new()).unwrap();
+    let rep = run_fixed(&mut d, cycle.t_end(), Some(1.0), &mut ext).unwrap();
     assert_eq!(rep.failed, 0);
     assert!((ext.max_of("motor_body_max_c") - adaptive.motor_temp_max_c).abs() < 0.2);
     assert!((ext.min_of("motor_flow_min_lpm") - adaptive.flow_min_lpm.motor).abs() < 0.1);
