@@ -9,6 +9,8 @@
 use crate::csv_text::{CsvText, line_of, number};
 use crate::error::InputError;
 use evtms_core::powertrain::WHEEL_NAMES;
+// the ranges are the schema's: one policy for tables, the FMU and real time
+use evtms_core::schema;
 use evtms_core::tms::TmsInputs;
 use evtms_core::tms::coupled::InputTable;
 use evtms_core::units::{c_to_k, kmh_to_ms};
@@ -105,12 +107,12 @@ pub fn parse_tms_inputs(origin: &str, text: &str, ambient_c: f64, heat: &[String
         }
         let mut u = TmsInputs::idle(c_to_k(ambient_c));
         for (k, &i) in ih.iter().enumerate() {
-            u.heat[k] = num(i, 0.0, 1e6)?;
+            u.heat[k] = num(i, 0.0, schema::HEAT_MAX_W)?;
         }
         // a drive model that stops can undershoot zero by a hair: ram air sees no speed
-        u.vehicle_speed = kmh_to_ms(num(iv, -400.0, 400.0)?.max(0.0));
+        u.vehicle_speed = kmh_to_ms(num(iv, schema::SPEED_RANGE_KMH.0, schema::SPEED_RANGE_KMH.1)?.max(0.0));
         if let Some(ia) = ia {
-            u.ambient = c_to_k(num(ia, -40.0, 90.0)?);
+            u.ambient = c_to_k(num(ia, schema::AMBIENT_RANGE_C.0, schema::AMBIENT_RANGE_C.1)?);
         }
         if let Some(ifan) = ifan {
             u.fan = num(ifan, 0.0, 1.0)?;
