@@ -13,9 +13,9 @@
 use super::inverter::{plate_params, read_plate};
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
-use super::three_mass::{FITTED_PARAMS, Fitted};
+use super::three_mass::{FITTED_PARAMS, Fitted, FittedElement};
 use super::{
-    BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, Local, LocalPattern, ParamError, PartFlows,
+    BuildContext, Component, ComponentType, Entries, HeatSource, Local, LocalPattern, ParamError, PartFlows,
     PartObservation, ThermalPart, ThermalView,
 };
 use crate::thermal::models::ColdPlate;
@@ -101,9 +101,11 @@ impl ComponentType for ColdPlateType {
         heat_source(p).map(|_| ())
     }
     fn build(&self, p: &ParamSet, _: &ParamSet, ctx: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
-        Ok(Box::new(ColdPlateElement {
+        Ok(Box::new(FittedElement {
+            type_name: "cold_plate",
             fitted: Fitted::read(p)?,
-            entry: ctx.entry.unwrap_or("?").to_string(),
+            label: format!("cold plate {}", ctx.entry.unwrap_or("?")),
+            colors: ("#fff3b0", "#b08800"),
             part: ColdPlatePart {
                 plate: read_plate(p, "plate.")?,
                 group: p.text("group").unwrap_or("cold_plate").to_string(),
@@ -114,44 +116,6 @@ impl ComponentType for ColdPlateType {
                 table: None,
             },
         }))
-    }
-}
-
-/// A cold-plate element.
-#[derive(Debug, Clone)]
-pub struct ColdPlateElement {
-    fitted: Fitted,
-    entry: String,
-    part: ColdPlatePart,
-}
-
-impl Component for ColdPlateElement {
-    fn type_name(&self) -> &'static str {
-        "cold_plate"
-    }
-    fn flow(&self, kf: f64) -> FlowSpec {
-        self.fitted.flow(kf)
-    }
-    fn min_flow(&self) -> f64 {
-        self.fitted.min_flow
-    }
-    fn set_min_flow(&mut self, q: f64) {
-        self.fitted.min_flow = q;
-    }
-    fn thermal(&self) -> Option<&dyn ThermalPart> {
-        Some(&self.part)
-    }
-    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
-        Some(&mut self.part)
-    }
-    fn label(&self) -> String {
-        format!("cold plate {}", self.entry)
-    }
-    fn colors(&self) -> (&'static str, &'static str) {
-        ("#fff3b0", "#b08800")
-    }
-    fn clone_box(&self) -> Box<dyn Component> {
-        Box::new(self.clone())
     }
 }
 

@@ -6,9 +6,10 @@ use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{
-    Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
+    Exchange, FITTED_PARAMS, Fitted, FittedElement, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua,
+    wheel_of,
 };
-use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError};
 use crate::fluid::Air;
 use crate::powertrain::WHEEL_NAMES;
 use crate::thermal::models::{ColdPlate, SurfaceConvection};
@@ -95,9 +96,11 @@ impl ComponentType for InverterType {
     fn build(&self, p: &ParamSet, el: &ParamSet, _: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
         let tm = ThreeMassData::read(p)?;
         let wheel = wheel_of(el)?;
-        Ok(Box::new(Inverter {
+        Ok(Box::new(FittedElement {
+            type_name: "inverter",
             fitted: Fitted::read(p)?,
-            wheel,
+            label: format!("inverter {}", WHEEL_NAMES[wheel]),
+            colors: ("#e5d4f5", "#7b3fb0"),
             part: ThreeMassPart {
                 exchange: PlateExchange { plate: read_plate(p, "cold_plate.")?, data: tm, tables: None },
                 k_heat_fluid: tm.k_heat_fluid,
@@ -110,44 +113,6 @@ impl ComponentType for InverterType {
                 rejects_heat: false,
             },
         }))
-    }
-}
-
-/// An inverter element.
-#[derive(Debug, Clone)]
-pub struct Inverter {
-    fitted: Fitted,
-    wheel: usize,
-    part: ThreeMassPart<PlateExchange>,
-}
-
-impl Component for Inverter {
-    fn type_name(&self) -> &'static str {
-        "inverter"
-    }
-    fn flow(&self, kf: f64) -> FlowSpec {
-        self.fitted.flow(kf)
-    }
-    fn min_flow(&self) -> f64 {
-        self.fitted.min_flow
-    }
-    fn set_min_flow(&mut self, q: f64) {
-        self.fitted.min_flow = q;
-    }
-    fn thermal(&self) -> Option<&dyn ThermalPart> {
-        Some(&self.part)
-    }
-    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
-        Some(&mut self.part)
-    }
-    fn label(&self) -> String {
-        format!("inverter {}", WHEEL_NAMES[self.wheel])
-    }
-    fn colors(&self) -> (&'static str, &'static str) {
-        ("#e5d4f5", "#7b3fb0")
-    }
-    fn clone_box(&self) -> Box<dyn Component> {
-        Box::new(self.clone())
     }
 }
 

@@ -6,9 +6,10 @@ use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{
-    Exchange, FITTED_PARAMS, Fitted, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua, wheel_of,
+    Exchange, FITTED_PARAMS, Fitted, FittedElement, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua,
+    wheel_of,
 };
-use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError};
 use crate::fluid::Air;
 use crate::powertrain::WHEEL_NAMES;
 use crate::thermal::models::CoilJacket;
@@ -74,9 +75,11 @@ impl ComponentType for MotorType {
             k_wall: p.num("jacket.wall_conductivity_w_per_mk")?,
         };
         let wheel = wheel_of(el)?;
-        Ok(Box::new(Motor {
+        Ok(Box::new(FittedElement {
+            type_name: "motor",
             fitted: Fitted::read(p)?,
-            wheel,
+            label: format!("motor {}", WHEEL_NAMES[wheel]),
+            colors: ("#ffd9b3", "#e07000"),
             part: ThreeMassPart {
                 exchange: JacketExchange { jacket, data: tm, tables: None },
                 k_heat_fluid: tm.k_heat_fluid,
@@ -89,44 +92,6 @@ impl ComponentType for MotorType {
                 rejects_heat: false,
             },
         }))
-    }
-}
-
-/// A motor element.
-#[derive(Debug, Clone)]
-pub struct Motor {
-    fitted: Fitted,
-    wheel: usize,
-    part: ThreeMassPart<JacketExchange>,
-}
-
-impl Component for Motor {
-    fn type_name(&self) -> &'static str {
-        "motor"
-    }
-    fn flow(&self, kf: f64) -> FlowSpec {
-        self.fitted.flow(kf)
-    }
-    fn min_flow(&self) -> f64 {
-        self.fitted.min_flow
-    }
-    fn set_min_flow(&mut self, q: f64) {
-        self.fitted.min_flow = q;
-    }
-    fn thermal(&self) -> Option<&dyn ThermalPart> {
-        Some(&self.part)
-    }
-    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
-        Some(&mut self.part)
-    }
-    fn label(&self) -> String {
-        format!("motor {}", WHEEL_NAMES[self.wheel])
-    }
-    fn colors(&self) -> (&'static str, &'static str) {
-        ("#ffd9b3", "#e07000")
-    }
-    fn clone_box(&self) -> Box<dyn Component> {
-        Box::new(self.clone())
     }
 }
 

@@ -6,8 +6,8 @@
 use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
-use super::three_mass::{Exchange, FITTED_PARAMS, Fitted, ThreeMassPart};
-use super::{BuildContext, Component, ComponentType, Entries, FlowSpec, HeatSource, ParamError, ThermalPart};
+use super::three_mass::{Exchange, FITTED_PARAMS, Fitted, FittedElement, ThreeMassPart};
+use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError};
 use crate::fluid::Air;
 use crate::interp::Grid2;
 use crate::thermal::models::{RadiatorCore, RadiatorGeometry};
@@ -117,8 +117,11 @@ impl ComponentType for RadiatorType {
     fn build(&self, p: &ParamSet, _: &ParamSet, _: &BuildContext) -> Result<Box<dyn Component>, ParamError> {
         let core = read_core(p)?;
         let geom = core.geometry();
-        Ok(Box::new(Radiator {
+        Ok(Box::new(FittedElement {
+            type_name: "radiator",
             fitted: Fitted::read(p)?,
+            label: "radiator".into(),
+            colors: ("#cfe6ff", "#1f77b4"),
             part: ThreeMassPart {
                 exchange: CoreExchange { core, geom, tables: None },
                 k_heat_fluid: 0.0,
@@ -131,40 +134,6 @@ impl ComponentType for RadiatorType {
                 rejects_heat: true,
             },
         }))
-    }
-}
-
-/// A radiator element.
-#[derive(Debug, Clone)]
-pub struct Radiator {
-    fitted: Fitted,
-    part: ThreeMassPart<CoreExchange>,
-}
-
-impl Component for Radiator {
-    fn type_name(&self) -> &'static str {
-        "radiator"
-    }
-    fn flow(&self, kf: f64) -> FlowSpec {
-        self.fitted.flow(kf)
-    }
-    fn min_flow(&self) -> f64 {
-        self.fitted.min_flow
-    }
-    fn thermal(&self) -> Option<&dyn ThermalPart> {
-        Some(&self.part)
-    }
-    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
-        Some(&mut self.part)
-    }
-    fn label(&self) -> String {
-        "radiator".into()
-    }
-    fn colors(&self) -> (&'static str, &'static str) {
-        ("#cfe6ff", "#1f77b4")
-    }
-    fn clone_box(&self) -> Box<dyn Component> {
-        Box::new(self.clone())
     }
 }
 

@@ -4,8 +4,8 @@
 
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::{
-    FlowSpec, HeatSource, HydraulicElement, Local, LocalPattern, ParamError, PartFlows, PartObservation, ThermalPart,
-    ThermalView,
+    Component, FlowSpec, HeatSource, HydraulicElement, Local, LocalPattern, ParamError, PartFlows, PartObservation,
+    ThermalPart, ThermalView,
 };
 use crate::fluid::Coolant;
 use crate::hydraulic::PolyResistance;
@@ -309,4 +309,50 @@ pub fn wheel_of(p: &ParamSet) -> Result<usize, ParamError> {
         .iter()
         .position(|x| *x == w)
         .ok_or_else(|| ParamError::new("wheel", format!("`{w}` is not one of FL, FR, RL, RR")))
+}
+
+/// An element whose ducts follow a fitted curve and whose masses are a thermal part: what the
+/// motor, inverter, radiator and cold plate share as [`Component`]s.
+#[derive(Debug, Clone)]
+pub struct FittedElement<P> {
+    /// its type's name
+    pub type_name: &'static str,
+    /// the ducts' curve, volume, inertance, minimum flow
+    pub fitted: Fitted,
+    /// its masses
+    pub part: P,
+    /// label in diagrams
+    pub label: String,
+    /// fill and stroke colours in diagrams
+    pub colors: (&'static str, &'static str),
+}
+
+impl<P: ThermalPart + Clone + 'static> Component for FittedElement<P> {
+    fn type_name(&self) -> &'static str {
+        self.type_name
+    }
+    fn flow(&self, kf: f64) -> FlowSpec {
+        self.fitted.flow(kf)
+    }
+    fn min_flow(&self) -> f64 {
+        self.fitted.min_flow
+    }
+    fn set_min_flow(&mut self, q: f64) {
+        self.fitted.min_flow = q;
+    }
+    fn thermal(&self) -> Option<&dyn ThermalPart> {
+        Some(&self.part)
+    }
+    fn thermal_mut(&mut self) -> Option<&mut dyn ThermalPart> {
+        Some(&mut self.part)
+    }
+    fn label(&self) -> String {
+        self.label.clone()
+    }
+    fn colors(&self) -> (&'static str, &'static str) {
+        self.colors
+    }
+    fn clone_box(&self) -> Box<dyn Component> {
+        Box::new(self.clone())
+    }
 }
