@@ -66,6 +66,8 @@ impl TmsModel {
                         n_states: part.states().len(),
                         heat: None,
                         group,
+                        max_inlet_temp: part.max_inlet_temp(),
+                        rejects_heat: part.rejects_heat(),
                     });
                     n_states += part.states().len();
                     parts.push(part);

@@ -38,6 +38,10 @@ pub struct Comp {
     pub heat: Option<usize>,
     /// its report group (index into [`TmsModel::groups`])
     pub group: usize,
+    /// its coolant inlet limit, copied from its part (read in every right-hand side) \[K\]
+    pub max_inlet_temp: f64,
+    /// its air stream is a heat exchanger's (copied from its part)
+    pub rejects_heat: bool,
 }
 
 /// A coolant cell (perfectly mixed volume).
@@ -327,10 +331,10 @@ impl TmsModel {
                 None => 0.0,
             };
             drive_heat += p;
-            above |= v.inlet > part.max_inlet_temp();
+            above |= v.inlet > cp.max_inlet_temp;
             let h = part.rhs(&v, p, &mut dx[k0 + cp.state..k0 + cp.state + cp.n_states]);
             dx[c0 + cp.cell] += h.fluid;
-            if part.rejects_heat() {
+            if cp.rejects_heat {
                 radiator_heat += h.air_out;
             } else {
                 ambient_loss += h.air_out;
