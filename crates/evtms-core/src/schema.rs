@@ -75,10 +75,16 @@ pub struct InputRejected {
 }
 
 impl InputSpec {
+    /// Whether the policy lets `v` pass (no allocation: for real-time loops).
+    #[inline]
+    pub fn accepts(&self, v: f64) -> bool {
+        v.is_finite() && v >= self.lo && v <= self.hi
+    }
+
     /// The policy: a finite value in `lo…hi` passes, anything else is rejected.
     #[inline]
     pub fn check(&self, v: f64) -> Result<f64, InputRejected> {
-        if v.is_finite() && v >= self.lo && v <= self.hi {
+        if self.accepts(v) {
             Ok(v)
         } else {
             Err(InputRejected { name: self.name.clone(), value: v, lo: self.lo, hi: self.hi, unit: self.unit })
@@ -106,25 +112,30 @@ fn spec(name: String, unit: &'static str, (lo, hi): (f64, f64), start: f64, kind
 /// The inputs of a TMS model fed from outside: its heat inputs, vehicle speed, ambient
 /// (start `ambient_c`), fan, and a command override per pump.
 pub fn tms_inputs(tms: &TmsModel, ambient_c: f64) -> Vec<InputSpec> {
-    let mut v: Vec<InputSpec> = tms.heat_inputs[..tms.n_external_heat]
-        .iter()
-        .enumerate()
-        .map(|(slot, h)| {
-            let who = h.name.trim_end_matches("_heat_w").replace('_', " ");
-            spec(h.name.clone(), "W", (0.0, HEAT_MAX_W), 0.0, InputKind::Heat(slot), format!("heat power of {who}"))
-        })
-        .collect();
-    v.push(spec(
+    let mut v: Vec<InputSpec> =
+        tms.heat_inputs[..tms.n_external_heat].iter().enumerate().map(|(slot, h)| heat_input(&h.name, slot)).collect();
+    v.push(speed_input());
+    v.push(ambient_input(ambient_c));
+    v.extend(common_inputs(tms));
+    v
+}
+
+/// The heat power input `name` (`ELEMENT_heat_w`) of the model's heat input `slot`.
+pub fn heat_input(name: &str, slot: usize) -> InputSpec {
+    let who = name.trim_end_matches("_heat_w").replace('_', " ");
+    spec(name.into(), "W", (0.0, HEAT_MAX_W), 0.0, InputKind::Heat(slot), format!("heat power of {who}"))
+}
+
+/// The vehicle speed input (ram air, convection).
+pub fn speed_input() -> InputSpec {
+    spec(
         "speed_kmh".into(),
         "km/h",
         SPEED_RANGE_KMH,
         0.0,
         InputKind::Speed,
         "vehicle speed (ram air, convection)".into(),
-    ));
-    v.push(ambient_input(ambient_c));
-    v.extend(common_inputs(tms));
-    v
+    )
 }
 
 /// The ambient temperature input.
@@ -132,20 +143,27 @@ pub fn ambient_input(ambient_c: f64) -> InputSpec {
     spec("ambient_c".into(), "degC", AMBIENT_RANGE_C, ambient_c, InputKind::Ambient, "ambient temperature".into())
 }
 
+/// The radiator fan command input.
+pub fn fan_input() -> InputSpec {
+    spec("fan_cmd".into(), "1", (0.0, 1.0), 0.0, InputKind::Fan, "radiator fan command 0…1 (0: off)".into())
+}
+
+/// The command override input of pump `p`, named `pump`.
+pub fn pump_cmd_input(pump: &str, p: usize) -> InputSpec {
+    spec(
+        format!("pump_cmd_{pump}"),
+        "1",
+        (-1.0, 1.0),
+        -1.0,
+        InputKind::PumpCmd(p),
+        format!("command override of {pump} 0…1; negative: flow control"),
+    )
+}
+
 /// Inputs every model takes: the fan command and a command override per pump.
 pub fn common_inputs(tms: &TmsModel) -> Vec<InputSpec> {
-    let mut v =
-        vec![spec("fan_cmd".into(), "1", (0.0, 1.0), 0.0, InputKind::Fan, "radiator fan command 0…1 (0: off)".into())];
-    for (p, pump) in tms.net.pumps.iter().enumerate() {
-        v.push(spec(
-            format!("pump_cmd_{}", pump.name),
-            "1",
-            (-1.0, 1.0),
-            -1.0,
-            InputKind::PumpCmd(p),
-            format!("command override of {} 0…1; negative: flow control", pump.name),
-        ));
-    }
+    let mut v = vec![fan_input()];
+    v.extend(tms.net.pumps.iter().enumerate().map(|(p, pump)| pump_cmd_input(&pump.name, p)));
     v
 }
 

@@ -7,7 +7,7 @@
 
 use evtms_core::powertrain::{DriveCommand, EDrive, N_WHEELS};
 use evtms_core::schema::{InputKind, InputRejected, InputSpec};
-use evtms_core::system::{Observed, Scheduled};
+use evtms_core::system::{Observed, OdeSystem, Scheduled};
 use evtms_core::tms::coupled::CoupledModel;
 use evtms_core::units::{c_to_k, kmh_to_ms};
 use evtms_solve::rosenbrock::{RosStats, SolveError};
@@ -37,11 +37,12 @@ pub struct Bench {
     pub wheel_radius: f64,
 }
 
-/// The driver.
+/// The driver, of the coupled model by default; any scheduled, observed system steps with it
+/// (the SiL drive node steps the drive model alone). Inputs apply to the coupled model.
 #[derive(Debug, Clone)]
-pub struct FixedDriver {
+pub struct FixedDriver<M = CoupledModel> {
     /// the model
-    pub model: CoupledModel,
+    pub model: M,
     /// its state
     pub x: Vec<f64>,
     stepper: FixedStepper,
@@ -51,23 +52,18 @@ pub struct FixedDriver {
     values: Vec<f64>,
     rejected: Vec<u64>,
     bench: Option<Bench>,
+    safe: bool,
     failed: u64,
     failed_run: u64,
     out: Vec<f64>,
     out_at: f64,
 }
 
-impl FixedDriver {
+impl<M: OdeSystem + Observed + Scheduled> FixedDriver<M> {
     /// A driver for `model` at state `x` and time `t0`, with the inputs `specs` (from the
     /// schema) at their start values; the Jacobian is evaluated and factorised here, outside
     /// any real-time loop.
-    pub fn new(
-        model: CoupledModel,
-        x: Vec<f64>,
-        t0: f64,
-        opts: DriverOptions,
-        specs: Vec<InputSpec>,
-    ) -> Result<Self, SolveError> {
+    pub fn new(model: M, x: Vec<f64>, t0: f64, opts: DriverOptions, specs: Vec<InputSpec>) -> Result<Self, SolveError> {
         let mut model = model;
         let breakpoint = model.enter_interval(t0);
         let mut stepper = FixedStepper::new(&model, opts);
@@ -85,17 +81,12 @@ impl FixedDriver {
             values,
             rejected,
             bench: None,
+            safe: false,
             failed: 0,
             failed_run: 0,
             out: vec![0.0; n_out],
             out_at: f64::NAN,
         })
-    }
-
-    /// Turns measured torques and speeds into heat through `bench`'s maps.
-    pub fn with_bench(mut self, bench: Bench) -> Self {
-        self.bench = Some(bench);
-        self
     }
 
     /// The inputs, in order.
@@ -124,6 +115,19 @@ impl FixedDriver {
         }
     }
 
+    /// [`Self::set_input`] without the error value (no allocation, for real-time loops):
+    /// whether `v` was taken.
+    #[inline]
+    pub fn try_set_input(&mut self, i: usize, v: f64) -> bool {
+        if self.specs[i].accepts(v) {
+            self.values[i] = v;
+            true
+        } else {
+            self.rejected[i] += 1;
+            false
+        }
+    }
+
     /// The current (last valid) value of input `i`.
     #[inline]
     pub fn input_value(&self, i: usize) -> f64 {
@@ -133,62 +137,6 @@ impl FixedDriver {
     /// Rejected values per input, in input order.
     pub fn rejected(&self) -> &[u64] {
         &self.rejected
-    }
-
-    /// Applies the input values to the model: TMS inputs, pump overrides, the drive's torque
-    /// command, an e-drive bench's heat. A speed set point is the caller's (its reference
-    /// ramp depends on the communication step). No allocation.
-    pub fn apply_inputs(&mut self) {
-        let m = &mut self.model;
-        let mut u = m.tms.inputs;
-        let (mut torque, mut speed_rpm, mut brake) = ([0.0; N_WHEELS], [0.0; N_WHEELS], 0.0);
-        let (mut torques, mut speeds, mut vehicle_speed) = (false, false, None);
-        for (s, &v) in self.specs.iter().zip(&self.values) {
-            match s.kind {
-                InputKind::Heat(slot) => u.heat[slot] = v,
-                InputKind::Speed => vehicle_speed = Some(kmh_to_ms(v.max(0.0))),
-                InputKind::Ambient => u.ambient = c_to_k(v),
-                InputKind::Fan => u.fan = v,
-                InputKind::PumpCmd(p) => m.tms.net.pumps[p].cmd_override = (v >= 0.0).then_some(v),
-                InputKind::Torque(w) => {
-                    torque[w] = v;
-                    torques = true;
-                }
-                InputKind::MotorSpeed(w) => {
-                    speed_rpm[w] = v;
-                    speeds = true;
-                }
-                InputKind::BrakeForce => brake = -v.abs(),
-                InputKind::SpeedSetpoint => {}
-            }
-        }
-        match (&self.bench, speeds) {
-            (Some(b), true) => {
-                use evtms_core::component::HeatSource;
-                let mut v_sum = 0.0;
-                for w in 0..N_WHEELS {
-                    let omega = speed_rpm[w] * std::f64::consts::PI / 30.0;
-                    let p = b.edrive.power(torque[w], omega);
-                    if let Some(s) = m.tms.heat_slot(HeatSource::DriveMotor(w)) {
-                        u.heat[s] = p.motor_heat;
-                    }
-                    if let Some(s) = m.tms.heat_slot(HeatSource::DriveInverter(w)) {
-                        u.heat[s] = p.inverter_heat;
-                    }
-                    v_sum += omega * b.wheel_radius;
-                }
-                u.vehicle_speed = vehicle_speed.unwrap_or(v_sum / N_WHEELS as f64);
-            }
-            _ => {
-                if let Some(v) = vehicle_speed {
-                    u.vehicle_speed = v;
-                }
-                if torques && let Some(d) = m.drive.as_mut() {
-                    d.command = DriveCommand::Torques { torque, brake_force: brake };
-                }
-            }
-        }
-        m.set_inputs(u);
     }
 
     /// One step of the configured size.
@@ -263,6 +211,108 @@ impl FixedDriver {
     }
 }
 
+impl FixedDriver<CoupledModel> {
+    /// Turns measured torques and speeds into heat through `bench`'s maps.
+    pub fn with_bench(mut self, bench: Bench) -> Self {
+        self.bench = Some(bench);
+        self
+    }
+
+    /// Applies the input values to the model: TMS inputs, pump overrides, the drive's torque
+    /// command, an e-drive bench's heat. A speed set point is the caller's (its reference
+    /// ramp depends on the communication step). No allocation.
+    pub fn apply_inputs(&mut self) {
+        let m = &mut self.model;
+        let mut u = m.tms.inputs;
+        let (mut torque, mut speed_rpm, mut brake) = ([0.0; N_WHEELS], [0.0; N_WHEELS], 0.0);
+        let (mut torques, mut speeds, mut vehicle_speed) = (false, false, None);
+        for (s, &v) in self.specs.iter().zip(&self.values) {
+            match s.kind {
+                InputKind::Heat(slot) => u.heat[slot] = v,
+                InputKind::Speed => vehicle_speed = Some(kmh_to_ms(v.max(0.0))),
+                InputKind::Ambient => u.ambient = c_to_k(v),
+                InputKind::Fan => u.fan = v,
+                InputKind::PumpCmd(_) => {}
+                InputKind::Torque(w) => {
+                    torque[w] = v;
+                    torques = true;
+                }
+                InputKind::MotorSpeed(w) => {
+                    speed_rpm[w] = v;
+                    speeds = true;
+                }
+                InputKind::BrakeForce => brake = -v.abs(),
+                InputKind::SpeedSetpoint => {}
+            }
+        }
+        match (&self.bench, speeds) {
+            (Some(b), true) => {
+                use evtms_core::component::HeatSource;
+                let mut v_sum = 0.0;
+                for w in 0..N_WHEELS {
+                    let omega = speed_rpm[w] * std::f64::consts::PI / 30.0;
+                    let p = b.edrive.power(torque[w], omega);
+                    if let Some(s) = m.tms.heat_slot(HeatSource::DriveMotor(w)) {
+                        u.heat[s] = p.motor_heat;
+                    }
+                    if let Some(s) = m.tms.heat_slot(HeatSource::DriveInverter(w)) {
+                        u.heat[s] = p.inverter_heat;
+                    }
+                    v_sum += omega * b.wheel_radius;
+                }
+                u.vehicle_speed = vehicle_speed.unwrap_or(v_sum / N_WHEELS as f64);
+            }
+            _ => {
+                if let Some(v) = vehicle_speed {
+                    u.vehicle_speed = v;
+                }
+                if torques && let Some(d) = m.drive.as_mut() {
+                    d.command = DriveCommand::Torques { torque, brake_force: brake };
+                }
+            }
+        }
+        m.set_inputs(u);
+        self.apply_pumps();
+    }
+
+    /// The pumps' command overrides: in the safe state every pump at its full command, else
+    /// a pump command input's value (negative: flow control), else flow control.
+    fn apply_pumps(&mut self) {
+        let mut switched = false;
+        for (p, pump) in self.model.tms.net.pumps.iter_mut().enumerate() {
+            let was = pump.cmd_override.is_some();
+            pump.cmd_override = if self.safe {
+                Some(pump.model.max_cmd)
+            } else {
+                self.specs
+                    .iter()
+                    .zip(&self.values)
+                    .find(|(s, _)| s.kind == InputKind::PumpCmd(p))
+                    .and_then(|(_, &v)| (v >= 0.0).then_some(v))
+            };
+            switched |= was != pump.cmd_override.is_some();
+        }
+        // a pump handed to or taken from its flow controller changes the Jacobian's structure
+        if switched {
+            self.stepper.refresh_jacobian_soon();
+        }
+    }
+
+    /// Enters (`true`) or leaves the safe state of a model whose inputs stopped coming: every
+    /// pump at its full command, whatever the inputs say; a change refreshes the Jacobian.
+    pub fn set_safe(&mut self, safe: bool) {
+        if safe != self.safe {
+            self.safe = safe;
+            self.apply_pumps();
+        }
+    }
+
+    /// Whether the model is in its safe state.
+    pub fn is_safe(&self) -> bool {
+        self.safe
+    }
+}
+
 /// Counters of a fixed-step run.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FixedReport {
@@ -279,8 +329,8 @@ pub struct FixedReport {
 /// Steps `d` from its time to `t_end` with its fixed step (the last one shortened to land on
 /// `t_end`), sampling every `sample_dt` at the step ends nearest the sample times (`None`: no
 /// samples): the verification of the fixed-step driver against the adaptive run.
-pub fn run_fixed(
-    d: &mut FixedDriver,
+pub fn run_fixed<M: OdeSystem + Observed + Scheduled>(
+    d: &mut FixedDriver<M>,
     t_end: f64,
     sample_dt: Option<f64>,
     sink: &mut dyn Sink,
@@ -292,7 +342,7 @@ pub fn run_fixed(
     let mut report = FixedReport::default();
     let mut next = t0;
     let mut k: u64 = 0;
-    let mut record = |d: &mut FixedDriver, next: &mut f64, report: &mut FixedReport| -> std::io::Result<()> {
+    let mut record = |d: &mut FixedDriver<M>, next: &mut f64, report: &mut FixedReport| -> std::io::Result<()> {
         if let Some(dt) = sample_dt
             && d.time() >= *next - 0.5 * h
         {

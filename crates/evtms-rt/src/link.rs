@@ -4,7 +4,7 @@
 //! keyed link is computed in the exchange part of a period, on those buffers.
 
 use crate::protocol::{Counters, FLAG_SAFE_STATE, MAX_DATAGRAM, Receiver, Sender};
-use crate::signals::{Input, Missing, SignalMap};
+use crate::signals::{Missing, SignalMap};
 use serde::Serialize;
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -196,14 +196,11 @@ impl Link {
 
     /// The schema's one policy on received values: a value outside its input's range
     /// (`evtms_core::schema`), or not finite, is replaced by the last valid one of its input and
-    /// counted (a NaN pump command stays: it hands the pump back to flow control).
+    /// counted.
     fn refuse_non_finite(&mut self) {
         for ((v, valid), input) in self.scratch.iter_mut().zip(&mut self.valid).zip(&self.map.inputs) {
-            if matches!(input, Input::Ignored) || (matches!(input, Input::PumpCmd(_)) && v.is_nan()) {
-                continue;
-            }
-            let (lo, hi) = input_range(input);
-            if v.is_finite() && *v >= lo && *v <= hi {
+            let Some(spec) = input else { continue };
+            if spec.accepts(*v) {
                 *valid = *v;
             } else {
                 self.report.rejected_values += 1;
@@ -392,21 +389,5 @@ fn wait_readable(socket: &UdpSocket, timeout: Duration) {
     {
         let _ = socket;
         std::thread::sleep(timeout.min(Duration::from_millis(1)));
-    }
-}
-
-/// The valid range of an input, in the unit of its name, as the schema declares it.
-pub fn input_range(input: &Input) -> (f64, f64) {
-    use evtms_core::schema as s;
-    match input {
-        Input::MotorHeat(_) | Input::InverterHeat(_) => (0.0, s::HEAT_MAX_W),
-        Input::Speed => s::SPEED_RANGE_KMH,
-        Input::Torque(_) => (-s::TORQUE_MAX_NM, s::TORQUE_MAX_NM),
-        Input::MotorSpeed(_) => (-s::MOTOR_SPEED_MAX_RPM, s::MOTOR_SPEED_MAX_RPM),
-        Input::BrakeForce => (-s::BRAKE_MAX_N, s::BRAKE_MAX_N),
-        Input::Ambient => s::AMBIENT_RANGE_C,
-        Input::Fan => (0.0, 1.0),
-        Input::PumpCmd(_) => (-1.0, 1.0),
-        Input::Ignored => (f64::NEG_INFINITY, f64::INFINITY),
     }
 }

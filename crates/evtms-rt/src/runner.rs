@@ -1,18 +1,21 @@
 //! The real-time loop: one fixed step of the coupled model per period, with the signal
 //! exchange of an optional [`Link`] between steps.
 //!
+//! The model steps through the one fixed-step driver (`evtms_model::FixedDriver`): the link's
+//! values are set as the driver's inputs (the schema's one policy: a value out of range is
+//! rejected and counted) and applied by the driver, which also holds the safe state.
+//!
 //! Per step: take up the datagrams that arrived, apply the inputs (or the safe state when
 //! the peer is silent), step the model (the bounded-cost part: no allocation, no lock, no
 //! I/O), compute the outputs, send them, record the timing, wait for the next period.
 
 use crate::link::{Link, LinkReport};
 use crate::pace::{Pace, Pacer, StepTimer, TimingSummary};
-use crate::signals::{Input, InputMode};
-use evtms_core::powertrain::{DriveCommand, EDrive, N_WHEELS};
-use evtms_core::system::{Observed, OdeSystem, Scheduled};
-use evtms_core::tms::coupled::CoupledModel;
-use evtms_core::units::c_to_k;
-use evtms_solve::{FixedOptions, FixedStepper, Sink};
+use crate::signals::{InputMode, SignalMap};
+use evtms_core::system::Observed;
+use evtms_core::tms::coupled::{CoupledModel, Source};
+use evtms_model::{Bench, FixedDriver, StepStatus};
+use evtms_solve::{FixedOptions, Sink, SolveError};
 use serde::Serialize;
 use std::time::{Duration, Instant};
 
@@ -97,6 +100,9 @@ pub struct RtReport {
     pub steps: u64,
     /// steps that could not be taken (singular matrix, non-finite state: the state was held)
     pub failed_steps: u64,
+    /// input values the driver rejected (out of range, by the input schema's policy; values
+    /// the link refused on arrival are in its own counters)
+    pub rejected_inputs: u64,
     /// longest run of consecutive failed steps
     pub failed_run_max: u64,
     /// why the run ended
@@ -121,147 +127,53 @@ pub struct RtReport {
     pub pump_power_w: f64,
 }
 
-/// The inputs a link sets, applied to the model.
-struct Inputs {
-    mode: InputMode,
-    edrive: Option<EDrive>,
-    wheel_radius: f64,
-    safe: bool,
-    overrides: Vec<Option<f64>>,
-    /// last valid motor torques \[N·m\] (a non-finite value keeps the previous one)
-    torque: [f64; N_WHEELS],
-    /// last valid motor speeds \[rpm\]
-    speed_rpm: [f64; N_WHEELS],
-    /// last valid friction-brake force \[N\]
-    brake: f64,
-    /// heat inputs of each station's motor and inverter
-    slots: [(Option<usize>, Option<usize>); N_WHEELS],
-}
-
-/// Sets heat input `slot` (a station without that component has none).
-#[inline]
-fn set_heat(u: &mut evtms_core::tms::TmsInputs, slot: Option<usize>, v: f64) {
-    if let Some(s) = slot {
-        u.heat[s] = v;
-    }
-}
-
-impl Inputs {
-    fn apply(&mut self, m: &mut CoupledModel, link: &Link, t: f64) {
-        if !link.has_values() {
-            return;
-        }
-        let mut u = m.tms.inputs;
-        let mut vehicle_speed = None;
-        for (i, input) in link.map.inputs.iter().enumerate() {
-            let v = link.value(i, t);
-            match *input {
-                Input::PumpCmd(p) => {
-                    // in range (the link refused the rest): negative or NaN hands back to flow control
-                    self.overrides[p] = if v >= 0.0 { Some(v) } else { None };
-                    continue;
-                }
-                _ if !v.is_finite() => continue,
-                Input::MotorHeat(w) => set_heat(&mut u, self.slots[w].0, v.max(0.0)),
-                Input::InverterHeat(w) => set_heat(&mut u, self.slots[w].1, v.max(0.0)),
-                Input::Speed => vehicle_speed = Some(v / 3.6),
-                Input::Torque(w) => self.torque[w] = v,
-                Input::MotorSpeed(w) => self.speed_rpm[w] = v,
-                Input::BrakeForce => self.brake = v.min(0.0),
-                Input::Ambient => {
-                    u.ambient = c_to_k(v);
-                    m.ambient = u.ambient;
-                }
-                Input::Fan => {
-                    u.fan = v;
-                    m.fan = u.fan;
-                }
-                Input::Ignored => {}
-            }
-        }
-        match self.mode {
-            InputMode::Bench => {
-                if let Some(e) = &self.edrive {
-                    let mut v_sum = 0.0;
-                    for w in 0..N_WHEELS {
-                        let omega = self.speed_rpm[w] * std::f64::consts::PI / 30.0;
-                        let p = e.power(self.torque[w], omega);
-                        set_heat(&mut u, self.slots[w].0, p.motor_heat);
-                        set_heat(&mut u, self.slots[w].1, p.inverter_heat);
-                        v_sum += omega * self.wheel_radius;
-                    }
-                    u.vehicle_speed = vehicle_speed.unwrap_or(v_sum / N_WHEELS as f64);
-                }
-            }
-            InputMode::Torque => {
-                if let Some(d) = m.drive.as_mut() {
-                    d.command = DriveCommand::Torques { torque: self.torque, brake_force: self.brake };
-                }
-            }
-            InputMode::Heat => {
-                if let Some(v) = vehicle_speed {
-                    u.vehicle_speed = v;
-                }
-            }
-            InputMode::Cycle => {}
-        }
-        m.set_inputs(u);
-        self.set_pumps(m);
-    }
-
-    fn set_pumps(&self, m: &mut CoupledModel) {
-        for (p, pump) in m.tms.net.pumps.iter_mut().enumerate() {
-            pump.cmd_override = if self.safe { Some(pump.model.max_cmd) } else { self.overrides[p] };
-        }
-    }
-}
-
-/// Runs `model` from state `x` at `t0` in real time (or unpaced), exchanging signals over
-/// `link`; `edrive` turns bench inputs (torque, speed) into heat powers. Output rows go to
-/// `sink` every `opts.sample_dt`.
-pub fn run_rt(
-    model: &mut CoupledModel,
-    x: &mut [f64],
+/// The driver of a real-time run: `model` from state `x` at `t0` with the step and Jacobian
+/// period of `opts`, taking the inputs `map` maps (none without a link); `bench` turns
+/// measured torques and speeds into heat through its e-drive maps.
+pub fn rt_driver(
+    model: CoupledModel,
+    x: Vec<f64>,
     t0: f64,
-    mut link: Option<&mut Link>,
-    edrive: Option<EDrive>,
-    wheel_radius: f64,
     opts: &RtOptions,
-    sink: &mut dyn Sink,
-) -> Result<RtReport, evtms_solve::run::RunError> {
-    let mode = link.as_ref().map(|l| l.map.mode).unwrap_or(InputMode::Cycle);
-    let cycle_driven = matches!(model.source, evtms_core::tms::coupled::Source::Cycle(_));
+    map: Option<&SignalMap>,
+    bench: Option<Bench>,
+) -> Result<FixedDriver, SolveError> {
+    let cycle_driven = matches!(model.source, Source::Cycle(_));
     let fixed = FixedOptions {
         step: opts.step,
         jacobian_period: opts.jacobian_period,
         with_ft: cycle_driven,
         ..Default::default()
     };
-    let mut stepper = FixedStepper::new(model, fixed);
-    let names = model.output_names();
-    let mut out = vec![0.0; names.len()];
+    let specs = map.map(|m| m.driver_inputs().0).unwrap_or_default();
+    let d = FixedDriver::new(model, x, t0, fixed, specs)?;
+    Ok(match bench {
+        Some(b) => d.with_bench(b),
+        None => d,
+    })
+}
+
+/// Runs the driver `d` (from [`rt_driver`], with the inputs of `link`'s map) in real time (or
+/// unpaced) from its time, exchanging signals over `link`. Output rows go to `sink` every
+/// `opts.sample_dt`.
+pub fn run_rt(
+    d: &mut FixedDriver,
+    mut link: Option<&mut Link>,
+    opts: &RtOptions,
+    sink: &mut dyn Sink,
+) -> Result<RtReport, evtms_solve::run::RunError> {
+    let mode = link.as_ref().map(|l| l.map.mode).unwrap_or(InputMode::Cycle);
+    // the driver input each incoming value sets
+    let index: Vec<Option<usize>> = link.as_ref().map(|l| l.map.driver_inputs().1).unwrap_or_default();
+    debug_assert_eq!(index.iter().flatten().count(), d.inputs().len(), "the driver takes the link's inputs");
+    let names = d.model.output_names();
     let col = |n: &str| names.iter().position(|c| c == n);
     let (c_motor, c_inv, c_pump) = (col("motor_body_max_c"), col("inverter_body_max_c"), col("pump_power_w"));
     let mut columns = names.clone();
     columns.push(FAILED_STEPS_COLUMN.to_string());
     let width = columns.len();
     sink.begin(&columns)?;
-    let mut breakpoint = model.enter_interval(t0);
-    stepper.prepare(model, t0, x)?;
-    let mut inputs = Inputs {
-        mode,
-        edrive,
-        wheel_radius,
-        safe: false,
-        overrides: vec![None; model.tms.net.pumps.len()],
-        torque: [0.0; N_WHEELS],
-        speed_rpm: [0.0; N_WHEELS],
-        brake: 0.0,
-        slots: std::array::from_fn(|w| {
-            use evtms_core::component::HeatSource;
-            (model.tms.heat_slot(HeatSource::DriveMotor(w)), model.tms.heat_slot(HeatSource::DriveInverter(w)))
-        }),
-    };
+    let t0 = d.time();
     let h = opts.step;
     let n_steps = (opts.duration / h).round().max(0.0) as u64;
     let mut timer = StepTimer::default();
@@ -301,8 +213,8 @@ pub fn run_rt(
             if let Some(lookahead) = opts.lockstep {
                 if k % send_every == 0 {
                     // our outputs of this instant first, so the peer can advance too
-                    model.observe(t, x, &mut out);
-                    l.send(t, &out, inputs.safe);
+                    let safe = d.is_safe();
+                    l.send(t, d.outputs(), safe);
                     // a peer that stays away past the timeout: the silence check below puts
                     // the model in its safe state and the run goes on
                     l.wait_for(t - lookahead, opts.retransmit, Duration::from_secs_f64(l.map.link.timeout));
@@ -312,45 +224,52 @@ pub fn run_rt(
             }
             l.take_up(t);
             let silent = l.silent(Instant::now());
-            if silent != inputs.safe {
-                inputs.safe = silent;
+            if silent != d.is_safe() {
                 l.note_safe(0.0, silent);
-                inputs.set_pumps(model);
-                stepper.refresh_jacobian_soon();
+                d.set_safe(silent);
             }
-            if inputs.safe {
+            if d.is_safe() {
                 l.note_safe(h, false);
-            } else {
-                inputs.apply(model, l, t);
+            } else if l.has_values() {
+                for (i, j) in index.iter().enumerate() {
+                    let v = l.value(i, t);
+                    // NaN: nothing valid received yet for this input (the link counted it)
+                    if let Some(j) = *j
+                        && !v.is_nan()
+                    {
+                        d.try_set_input(j, v);
+                    }
+                }
+                d.apply_inputs();
             }
         }
         let compute_start = Instant::now();
-        if t >= breakpoint - 1e-9 {
-            breakpoint = model.enter_interval(t);
+        match d.step_by(h) {
+            StepStatus::Ok => failed_run = 0,
+            StepStatus::Failed => {
+                failed += 1;
+                failed_run += 1;
+                failed_since_sample += 1;
+                failed_run_max = failed_run_max.max(failed_run);
+            }
         }
-        if stepper.step(model, t, x) {
-            failed_run = 0;
-        } else {
-            failed += 1;
-            failed_run += 1;
-            failed_since_sample += 1;
-            failed_run_max = failed_run_max.max(failed_run);
-        }
+        // the time as a count of steps, so that it does not drift
+        d.set_time(t0 + (k + 1) as f64 * h);
         steps_taken = k + 1;
-        let t_new = t0 + (k + 1) as f64 * h;
         let send_now = link.is_some() && opts.lockstep.is_none() && (k + 1) % send_every == 0;
         let sample_now = sample_every.is_some_and(|e| (k + 1) % e == 0);
         if send_now || sample_now || k + 1 == n_steps {
-            model.observe(t_new, x, &mut out);
+            d.outputs();
         }
         let compute = compute_start.elapsed();
         if let Some(l) = link.as_deref_mut()
             && send_now
         {
-            l.send(t_new, &out, inputs.safe);
+            let safe = d.is_safe();
+            l.send(d.time(), d.outputs(), safe);
         }
         if sample_now && samples.len() + width <= samples.capacity() {
-            samples.extend_from_slice(&out);
+            samples.extend_from_slice(d.outputs());
             samples.push(failed_since_sample as f64);
             failed_since_sample = 0;
         }
@@ -372,39 +291,39 @@ pub fn run_rt(
             break;
         }
     }
-    if steps_taken < n_steps {
-        // the last state reached, for the report and a last sample
-        model.observe(t0 + steps_taken as f64 * h, x, &mut out);
-        if sample_every.is_some_and(|e| !steps_taken.is_multiple_of(e)) {
-            samples.extend_from_slice(&out);
-            samples.push(failed_since_sample as f64);
-        }
+    if steps_taken < n_steps && sample_every.is_some_and(|e| !steps_taken.is_multiple_of(e)) {
+        // the last state reached, for a last sample
+        samples.extend_from_slice(d.outputs());
+        samples.push(failed_since_sample as f64);
     }
     let wall = start.elapsed().as_secs_f64();
     for row in samples.chunks_exact(width) {
         sink.record(row)?;
     }
     sink.end()?;
+    let out = d.outputs();
     let get = |c: Option<usize>| c.map(|i| out[i]).unwrap_or(f64::NAN);
+    let (motor_body_max_c, inverter_body_max_c, pump_power_w) = (get(c_motor), get(c_inv), get(c_pump));
     Ok(RtReport {
         mode,
         pace: opts.pace,
         step_ms: h * 1e3,
-        states: model.len(),
+        states: d.x.len(),
         simulated_s: steps_taken as f64 * h,
         wall_s: wall,
         steps: steps_taken,
         failed_steps: failed,
+        rejected_inputs: d.rejected().iter().sum(),
         failed_run_max,
         stop_reason,
         stopped_by_signal: stop_reason == StopReason::Signal,
         signal,
         timing: timer.summary(),
         loop_timing: loop_timer.summary(),
-        jacobians: stepper.stats().jacobians,
+        jacobians: d.stats().jacobians,
         link: link.map(|l| l.report()),
-        motor_body_max_c: get(c_motor),
-        inverter_body_max_c: get(c_inv),
-        pump_power_w: get(c_pump),
+        motor_body_max_c,
+        inverter_body_max_c,
+        pump_power_w,
     })
 }

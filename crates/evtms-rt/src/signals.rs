@@ -1,23 +1,27 @@
 //! Signals exchanged with a peer: which model inputs the incoming datagram's values set, and
 //! which model outputs the outgoing datagram carries, in order.
 //!
-//! Input names (units in the names, wheel stations FL FR RL RR, pumps by their layout name):
+//! Input names are the model's inputs as the input schema (`evtms_core::schema`) declares them,
+//! with their ranges and the one policy (a value out of range or not finite is rejected: the
+//! input keeps its last valid value, and the rejection is counted). Units in the names, wheel
+//! stations FL FR RL RR, components and pumps by their layout names:
 //!
 //! | name | sets |
 //! |---|---|
-//! | `motor_W_heat_w`, `inverter_W_heat_w` | heat power of a motor / inverter \[W\] (the model's input names, as in `tms_inputs.csv` and the FMU) |
+//! | `ELEMENT_heat_w` (`motor_FL_heat_w`, `inverter_RR_heat_w`, `battery_heat_w`, …) | heat power of a heated component \[W\] (the model's input names, as in `tms_inputs.csv` and the FMU) |
 //! | `speed_kmh` | vehicle speed (ram air, body-to-air convection) \[km/h\] |
 //! | `torque_W_nm`, `motor_speed_W_rpm` | measured motor torque and speed (an e-drive bench): the heat follows from the efficiency maps |
 //! | `brake_force_n` | friction-brake force with torques but no speeds (the vehicle model then moves the car) \[N\] |
 //! | `ambient_c` | ambient temperature \[°C\] |
 //! | `fan_cmd` | radiator fan command 0…1 |
-//! | `pump_cmd_P` | command override of pump P, 0…1 (NaN or negative: back to flow control) |
+//! | `pump_cmd_P` | command override of pump P, 0…1 (negative: back to flow control) |
 //! | `_` | nothing: a position whose value is not used |
 //!
 //! Output names are the model's output columns (`evtms run --out` writes them all), for
 //! example `motor_FL_body_c`, `flow_loop_FL_lpm`, `power_pump_FL_w`, `motor_FL_heat_w`.
 
 use evtms_core::powertrain::N_WHEELS;
+use evtms_core::schema::{self, InputKind, InputSpec};
 use serde::Serialize;
 
 /// Wheel station names, in state order.
@@ -68,45 +72,18 @@ pub struct SignalConfig {
     pub outputs: Vec<String>,
 }
 
-/// A model input an incoming value sets.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Input {
-    /// heat power of a motor \[W\]
-    MotorHeat(usize),
-    /// heat power of an inverter \[W\]
-    InverterHeat(usize),
-    /// vehicle speed \[km/h\]
-    Speed,
-    /// motor torque \[N·m\]
-    Torque(usize),
-    /// motor speed \[rpm\]
-    MotorSpeed(usize),
-    /// friction-brake force \[N\]
-    BrakeForce,
-    /// ambient temperature \[°C\]
-    Ambient,
-    /// fan command \[-\]
-    Fan,
-    /// pump command override \[-\]
-    PumpCmd(usize),
-    /// a value received and not used (`_` in a signals file)
-    Ignored,
-}
-
 /// A name that is not a known signal, or a combination that does not make a model.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum SignalError {
     /// unknown input name
-    #[error(
-        "inputs[{index}] `{name}`: not an input signal (known: motor_W_heat_w, inverter_W_heat_w, speed_kmh, torque_W_nm, motor_speed_W_rpm, brake_force_n, ambient_c, fan_cmd, pump_cmd_P with W in FL FR RL RR and P one of: {pumps}; `_` for a value not used)"
-    )]
+    #[error("inputs[{index}] `{name}`: not an input of this model (known: {known}; `_` for a value not used)")]
     UnknownInput {
         /// position in the list
         index: usize,
         /// the name
         name: String,
-        /// the layout's pumps
-        pumps: String,
+        /// the model's input names
+        known: String,
     },
     /// unknown output name
     #[error("outputs[{index}] `{name}`: not an output of this model (see the columns of `evtms run --out`)")]
@@ -145,45 +122,14 @@ pub enum InputMode {
     Torque,
 }
 
-fn wheel_of(s: &str) -> Option<usize> {
-    WHEELS.iter().position(|w| *w == s)
-}
-
-/// Parses an input name.
-pub fn parse_input(name: &str, pumps: &[String]) -> Option<Input> {
-    let per_wheel = |prefix: &str, suffix: &str| name.strip_prefix(prefix)?.strip_suffix(suffix).and_then(wheel_of);
-    if let Some(w) = per_wheel("motor_", "_heat_w") {
-        return Some(Input::MotorHeat(w));
-    }
-    if let Some(w) = per_wheel("inverter_", "_heat_w") {
-        return Some(Input::InverterHeat(w));
-    }
-    if let Some(w) = per_wheel("torque_", "_nm") {
-        return Some(Input::Torque(w));
-    }
-    if let Some(w) = per_wheel("motor_speed_", "_rpm") {
-        return Some(Input::MotorSpeed(w));
-    }
-    if let Some(p) = name.strip_prefix("pump_cmd_") {
-        return pumps.iter().position(|n| n == p).map(Input::PumpCmd);
-    }
-    match name {
-        "_" => Some(Input::Ignored),
-        "speed_kmh" => Some(Input::Speed),
-        "brake_force_n" => Some(Input::BrakeForce),
-        "ambient_c" => Some(Input::Ambient),
-        "fan_cmd" => Some(Input::Fan),
-        _ => None,
-    }
-}
-
-/// The resolved signals: inputs by kind, outputs by column index.
+/// The resolved signals: the model input each incoming value sets (from the input schema,
+/// `evtms_core::schema`), the output column of each outgoing value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SignalMap {
     /// the link settings
     pub link: LinkConfig,
-    /// the inputs, in datagram order
-    pub inputs: Vec<Input>,
+    /// the input each incoming value sets, in datagram order (`None`: `_`, not used)
+    pub inputs: Vec<Option<InputSpec>>,
     /// output column of each outgoing value
     pub outputs: Vec<usize>,
     /// where the drive inputs come from
@@ -191,25 +137,30 @@ pub struct SignalMap {
 }
 
 impl SignalMap {
-    /// Resolves `config` against a model's pump names and output columns; `cycle`: the
-    /// model follows a driving cycle (then the network may not set its drive inputs).
+    /// Resolves `config` against the inputs a model can take (`available`, from
+    /// `evtms_core::schema::all_inputs`) and its output columns; `cycle`: the model follows a
+    /// driving cycle (then the network may not set its drive inputs).
     pub fn resolve(
         config: &SignalConfig,
-        pumps: &[String],
+        available: &[InputSpec],
         columns: &[String],
         cycle: bool,
     ) -> Result<Self, SignalError> {
         let mut inputs = Vec::with_capacity(config.inputs.len());
         for (index, name) in config.inputs.iter().enumerate() {
-            if name != "_" && config.inputs[..index].contains(name) {
+            if name == "_" {
+                inputs.push(None);
+                continue;
+            }
+            if config.inputs[..index].contains(name) {
                 return Err(SignalError::Duplicate { list: "inputs", index, name: name.clone() });
             }
-            let i = parse_input(name, pumps).ok_or_else(|| SignalError::UnknownInput {
+            let spec = schema::find(available, name).ok_or_else(|| SignalError::UnknownInput {
                 index,
                 name: name.clone(),
-                pumps: pumps.join(" "),
+                known: available.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(" "),
             })?;
-            inputs.push(i);
+            inputs.push(Some(spec.clone()));
         }
         let mut outputs = Vec::with_capacity(config.outputs.len());
         for (index, name) in config.outputs.iter().enumerate() {
@@ -222,48 +173,71 @@ impl SignalMap {
                 .ok_or_else(|| SignalError::UnknownOutput { index, name: name.clone() })?;
             outputs.push(c);
         }
-        let has = |f: &dyn Fn(&Input) -> bool| inputs.iter().any(f);
-        let heat = has(&|i| matches!(i, Input::MotorHeat(_) | Input::InverterHeat(_)));
-        let torque = has(&|i| matches!(i, Input::Torque(_)));
-        let speeds = has(&|i| matches!(i, Input::MotorSpeed(_)));
-        let drive_inputs = heat || torque || speeds || has(&|i| matches!(i, Input::Speed | Input::BrakeForce));
-        let mode = if cycle {
-            if drive_inputs {
-                return Err(SignalError::Inconsistent(
-                    "with --cycle the drive model sets heat, torque and speed; map only ambient_c, fan_cmd and pump_cmd_P"
-                        .into(),
-                ));
-            }
-            InputMode::Cycle
-        } else if heat {
-            if torque || speeds {
-                return Err(SignalError::Inconsistent(
-                    "heat powers and torques or speeds together: map either the heat (motor_W_heat_w, inverter_W_heat_w) or the bench (torque_W_nm, motor_speed_W_rpm)".into(),
-                ));
-            }
-            InputMode::Heat
-        } else if speeds {
-            for w in 0..N_WHEELS {
-                if !inputs.contains(&Input::Torque(w)) || !inputs.contains(&Input::MotorSpeed(w)) {
-                    return Err(SignalError::Inconsistent(format!(
-                        "bench inputs need torque_W_nm and motor_speed_W_rpm of every motor; {} is missing one",
-                        WHEELS[w]
-                    )));
-                }
-            }
-            InputMode::Bench
-        } else if torque {
-            InputMode::Torque
-        } else {
-            InputMode::Heat
-        };
+        let mode = mode_of(&inputs, cycle)?;
         Ok(Self { link: config.link.clone(), inputs, outputs, mode })
     }
+
+    /// The inputs of the model's driver: the used ones in datagram order, and the driver
+    /// input of each incoming value (`None`: not used).
+    pub fn driver_inputs(&self) -> (Vec<InputSpec>, Vec<Option<usize>>) {
+        let mut specs = Vec::new();
+        let index = self
+            .inputs
+            .iter()
+            .map(|i| {
+                i.as_ref().map(|s| {
+                    specs.push(s.clone());
+                    specs.len() - 1
+                })
+            })
+            .collect();
+        (specs, index)
+    }
+}
+
+/// Where the drive inputs come from, by the kinds of the inputs mapped.
+fn mode_of(inputs: &[Option<InputSpec>], cycle: bool) -> Result<InputMode, SignalError> {
+    let kinds: Vec<InputKind> = inputs.iter().flatten().map(|s| s.kind).collect();
+    let has = |f: &dyn Fn(&InputKind) -> bool| kinds.iter().any(f);
+    let heat = has(&|k| matches!(k, InputKind::Heat(_)));
+    let torque = has(&|k| matches!(k, InputKind::Torque(_)));
+    let speeds = has(&|k| matches!(k, InputKind::MotorSpeed(_)));
+    let drive_inputs = heat || torque || speeds || has(&|k| matches!(k, InputKind::Speed | InputKind::BrakeForce));
+    if cycle {
+        if drive_inputs {
+            return Err(SignalError::Inconsistent(
+                "with --cycle the drive model sets heat, torque and speed; map only ambient_c, fan_cmd and pump_cmd_P"
+                    .into(),
+            ));
+        }
+        return Ok(InputMode::Cycle);
+    }
+    if heat {
+        if torque || speeds {
+            return Err(SignalError::Inconsistent(
+                "heat powers and torques or speeds together: map either the heat (ELEMENT_heat_w) or the bench (torque_W_nm, motor_speed_W_rpm)".into(),
+            ));
+        }
+        return Ok(InputMode::Heat);
+    }
+    if speeds {
+        for w in 0..N_WHEELS {
+            if !kinds.contains(&InputKind::Torque(w)) || !kinds.contains(&InputKind::MotorSpeed(w)) {
+                return Err(SignalError::Inconsistent(format!(
+                    "bench inputs need torque_W_nm and motor_speed_W_rpm of every motor; {} is missing one",
+                    WHEELS[w]
+                )));
+            }
+        }
+        return Ok(InputMode::Bench);
+    }
+    Ok(if torque { InputMode::Torque } else { InputMode::Heat })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use evtms_core::schema::{ambient_input, bench_inputs, fan_input, heat_input, pump_cmd_input};
 
     fn cfg(inputs: &[&str], outputs: &[&str]) -> SignalConfig {
         SignalConfig {
@@ -273,38 +247,49 @@ mod tests {
         }
     }
 
+    fn available(pump: &str) -> Vec<InputSpec> {
+        let mut v = vec![heat_input("motor_FL_heat_w", 0), ambient_input(45.0), fan_input(), pump_cmd_input(pump, 0)];
+        v.extend(bench_inputs());
+        v
+    }
+
     #[test]
     fn names_resolve_and_modes_follow_the_inputs() {
-        let pumps = vec!["pump_front".to_string()];
+        let avail = available("pump_front");
         let cols = vec!["time_s".to_string(), "motor_FL_body_c".to_string()];
         let m = SignalMap::resolve(
-            &cfg(&["motor_FL_heat_w", "ambient_c", "pump_cmd_pump_front"], &["motor_FL_body_c"]),
-            &pumps,
+            &cfg(&["motor_FL_heat_w", "_", "ambient_c", "pump_cmd_pump_front"], &["motor_FL_body_c"]),
+            &avail,
             &cols,
             false,
         )
         .unwrap();
-        assert_eq!(m.inputs, vec![Input::MotorHeat(0), Input::Ambient, Input::PumpCmd(0)]);
+        let kinds: Vec<Option<InputKind>> = m.inputs.iter().map(|i| i.as_ref().map(|s| s.kind)).collect();
+        assert_eq!(kinds, vec![Some(InputKind::Heat(0)), None, Some(InputKind::Ambient), Some(InputKind::PumpCmd(0))]);
         assert_eq!(m.outputs, vec![1]);
         assert_eq!(m.mode, InputMode::Heat);
+        let (specs, index) = m.driver_inputs();
+        assert_eq!(specs.len(), 3);
+        assert_eq!(index, vec![Some(0), None, Some(1), Some(2)]);
         let bench: Vec<String> =
             WHEELS.iter().flat_map(|w| [format!("torque_{w}_nm"), format!("motor_speed_{w}_rpm")]).collect();
         let b: Vec<&str> = bench.iter().map(|s| s.as_str()).collect();
-        assert_eq!(SignalMap::resolve(&cfg(&b, &[]), &pumps, &cols, false).unwrap().mode, InputMode::Bench);
+        assert_eq!(SignalMap::resolve(&cfg(&b, &[]), &avail, &cols, false).unwrap().mode, InputMode::Bench);
         assert_eq!(
-            SignalMap::resolve(&cfg(&["torque_FL_nm"], &[]), &pumps, &cols, false).unwrap().mode,
+            SignalMap::resolve(&cfg(&["torque_FL_nm"], &[]), &avail, &cols, false).unwrap().mode,
             InputMode::Torque
         );
-        assert_eq!(SignalMap::resolve(&cfg(&["ambient_c"], &[]), &pumps, &cols, true).unwrap().mode, InputMode::Cycle);
+        assert_eq!(SignalMap::resolve(&cfg(&["ambient_c"], &[]), &avail, &cols, true).unwrap().mode, InputMode::Cycle);
     }
 
     #[test]
     fn bad_names_and_combinations_are_refused() {
-        let pumps = vec!["p1".to_string()];
+        let avail = available("p1");
         let cols = vec!["time_s".to_string()];
-        let e = |i: &[&str], o: &[&str], cycle| SignalMap::resolve(&cfg(i, o), &pumps, &cols, cycle).unwrap_err();
+        let e = |i: &[&str], o: &[&str], cycle| SignalMap::resolve(&cfg(i, o), &avail, &cols, cycle).unwrap_err();
         assert!(matches!(e(&["motor_XX_heat_w"], &[], false), SignalError::UnknownInput { index: 0, .. }));
         assert!(matches!(e(&["pump_cmd_p2"], &[], false), SignalError::UnknownInput { .. }));
+        assert!(e(&["pump_cmd_p2"], &[], false).to_string().contains("pump_cmd_p1"));
         assert!(matches!(e(&[], &["nope_c"], false), SignalError::UnknownOutput { index: 0, .. }));
         assert!(matches!(e(&["ambient_c", "ambient_c"], &[], false), SignalError::Duplicate { index: 1, .. }));
         assert!(matches!(e(&["motor_FL_heat_w"], &[], true), SignalError::Inconsistent(_)));

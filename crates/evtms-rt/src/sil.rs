@@ -15,8 +15,9 @@ use crate::pace::{StepTimer, TimingSummary};
 use crate::protocol::{HEADER_LEN, MAX_DATAGRAM, TIME_OFFSET};
 use crate::signals::{LinkConfig, Missing, SignalConfig, SignalMap, WHEELS};
 use evtms_core::powertrain::CycleDrive;
-use evtms_core::system::{Observed, Scheduled};
-use evtms_solve::{FixedOptions, FixedStepper};
+use evtms_core::schema::InputSpec;
+use evtms_model::{FixedDriver, StepStatus};
+use evtms_solve::FixedOptions;
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::io;
@@ -71,22 +72,19 @@ pub struct DriveNodeReport {
     pub wall_s: f64,
 }
 
-/// Runs the drive node: the vehicle over its cycle with fixed steps `step` for `duration`,
+/// Runs the drive node: the vehicle over its cycle with fixed steps `step` for `duration`
+/// (through the one fixed-step driver, which takes no inputs here: the cycle drives it),
 /// sending the TMS inputs each step and waiting (lockstep) for the TMS's answer.
 pub fn run_drive_node(
-    drive: &mut CycleDrive,
+    drive: CycleDrive,
     link: &mut Link,
     step: f64,
     duration: f64,
     retransmit: Duration,
 ) -> Result<DriveNodeReport, evtms_solve::SolveError> {
     let t0 = drive.cycle.t_start();
-    let mut x = drive.initial_state().to_vec();
-    let names = drive.output_names();
-    let mut out = vec![0.0; names.len()];
-    let mut stepper = FixedStepper::new(drive, FixedOptions { step, ..Default::default() });
-    let mut breakpoint = drive.enter_interval(t0);
-    stepper.prepare(drive, t0, &x)?;
+    let x = drive.initial_state().to_vec();
+    let mut d = FixedDriver::new(drive, x, t0, FixedOptions { step, ..Default::default() }, Vec::new())?;
     let n = (duration / step).round() as u64;
     let mut timer = StepTimer::default();
     let mut failed = 0;
@@ -95,23 +93,19 @@ pub fn run_drive_node(
     let timeout = Duration::from_secs_f64(link.map.link.timeout);
     for k in 0..n {
         let t = t0 + k as f64 * step;
-        drive.observe(t, &x, &mut out);
-        link.send(t, &out, false);
+        link.send(t, d.outputs(), false);
         link.wait_for(t, retransmit, timeout);
         link.take_up(t);
         let c = Instant::now();
-        if t >= breakpoint - 1e-9 {
-            breakpoint = drive.enter_interval(t);
-        }
-        if !stepper.step(drive, t, &mut x) {
+        if d.step_by(step) == StepStatus::Failed {
             failed += 1;
         }
+        d.set_time(t0 + (k + 1) as f64 * step);
         timer.record_compute(c.elapsed());
     }
     // the last instant, so the TMS can finish its last step
-    let t_end = t0 + n as f64 * step;
-    drive.observe(t_end, &x, &mut out);
-    link.send(t_end, &out, false);
+    let t_end = d.time();
+    link.send(t_end, d.outputs(), false);
     linger(link, Duration::from_millis(50));
     Ok(DriveNodeReport {
         steps: n,
@@ -145,17 +139,18 @@ pub fn drive_link(shim: SocketAddr, timeout: f64, columns: &[String]) -> io::Res
         .collect::<io::Result<Vec<_>>>()?;
     let map = SignalMap {
         link: cfg.link.clone(),
-        inputs: vec![crate::signals::Input::Ignored; cfg.inputs.len()],
+        inputs: vec![None; cfg.inputs.len()],
         outputs,
         mode: crate::signals::InputMode::Heat,
     };
     Link::new("127.0.0.1:0".parse().expect("loopback address"), shim, map, Consume::UpToNow)
 }
 
-/// Makes the link of the TMS node to the shim; `pumps` and `columns` are the TMS model's.
-pub fn tms_link(shim: SocketAddr, timeout: f64, pumps: &[String], columns: &[String]) -> io::Result<Link> {
+/// Makes the link of the TMS node to the shim; `inputs` and `columns` are the TMS model's
+/// (its input schema and output columns).
+pub fn tms_link(shim: SocketAddr, timeout: f64, inputs: &[InputSpec], columns: &[String]) -> io::Result<Link> {
     let cfg = node_signals(false, timeout);
-    let map = SignalMap::resolve(&cfg, pumps, columns, false).map_err(|e| io::Error::other(e.to_string()))?;
+    let map = SignalMap::resolve(&cfg, inputs, columns, false).map_err(|e| io::Error::other(e.to_string()))?;
     Link::new("127.0.0.1:0".parse().expect("loopback address"), shim, map, Consume::UpToNow)
 }
 

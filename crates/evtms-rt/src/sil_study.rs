@@ -6,7 +6,7 @@
 //! to start a node; everything else happens here.
 
 use crate::pace::Pace;
-use crate::runner::{RtOptions, RtReport, run_rt};
+use crate::runner::{RtOptions, RtReport, rt_driver, run_rt};
 use crate::sil::{DriveNodeReport, Shim, ShimOptions, ShimReport, drive_link, linger, run_drive_node, tms_link};
 use evtms_core::powertrain::CycleDrive;
 use evtms_core::system::Observed;
@@ -140,9 +140,8 @@ pub struct SilComparison {
 /// (their files under `dir/drive` and `dir/tms`), and the comparison.
 pub fn run_study(
     study: &SilStudy,
-    mono: &mut CoupledModel,
-    x: &mut [f64],
-    wheel_radius: f64,
+    mono: CoupledModel,
+    x: Vec<f64>,
     node: &NodeCommand,
     dir: &Path,
 ) -> Result<SilComparison, SilStudyError> {
@@ -156,7 +155,8 @@ pub fn run_study(
         ..RtOptions::default()
     };
     let mut reference = MemorySink::default();
-    run_rt(mono, x, study.t_start, None, None, wheel_radius, &opts, &mut reference)?;
+    let mut d = rt_driver(mono, x, study.t_start, &opts, None, None)?;
+    run_rt(&mut d, None, &opts, &mut reference)?;
     let shim = Shim::bind().map_err(io("binding the shim on loopback"))?;
     let drive_addr = shim.drive_addr().map_err(io("the shim's address"))?;
     let tms_addr = shim.tms_addr().map_err(io("the shim's address"))?;
@@ -217,7 +217,7 @@ pub fn run_study(
 
 /// Runs the drive node: the vehicle over its cycle, linked to the shim at `shim`.
 pub fn drive_node(
-    drive: &mut CycleDrive,
+    drive: CycleDrive,
     shim: SocketAddr,
     step: f64,
     duration: f64,
@@ -230,8 +230,8 @@ pub fn drive_node(
 /// Runs the TMS node: `model` from state `x` at `t0`, lockstep with the drive node through
 /// the shim at `shim`, its 1 Hz rows into `sink`.
 pub fn tms_node(
-    model: &mut CoupledModel,
-    x: &mut [f64],
+    model: CoupledModel,
+    x: Vec<f64>,
     t0: f64,
     shim: SocketAddr,
     step: f64,
@@ -239,8 +239,8 @@ pub fn tms_node(
     sink: &mut dyn Sink,
 ) -> Result<RtReport, SilStudyError> {
     let columns = model.output_names();
-    let pumps: Vec<String> = model.tms.net.pumps.iter().map(|p| p.name.clone()).collect();
-    let mut link = tms_link(shim, NODE_TIMEOUT_S, &pumps, &columns).map_err(io("the tms node's link"))?;
+    let inputs = evtms_core::schema::tms_inputs(&model.tms, evtms_core::units::k_to_c(model.ambient));
+    let mut link = tms_link(shim, NODE_TIMEOUT_S, &inputs, &columns).map_err(io("the tms node's link"))?;
     let opts = RtOptions {
         step,
         duration,
@@ -250,7 +250,8 @@ pub fn tms_node(
         retransmit: RETRANSMIT,
         ..RtOptions::default()
     };
-    let rep = run_rt(model, x, t0, Some(&mut link), None, 0.0, &opts, sink)?;
+    let mut d = rt_driver(model, x, t0, &opts, Some(&link.map), None)?;
+    let rep = run_rt(&mut d, Some(&mut link), &opts, sink)?;
     linger(&mut link, Duration::from_millis(50));
     Ok(rep)
 }

@@ -1,8 +1,9 @@
 //! The UDP link: what it accepts, drops and counts, the missing-input policy, silence.
 
+use evtms_core::schema::{ambient_input, fan_input};
 use evtms_rt::link::{Consume, Link};
 use evtms_rt::protocol::{MAX_DATAGRAM, Sender, encode};
-use evtms_rt::signals::{Input, InputMode, LinkConfig, Missing, SignalMap};
+use evtms_rt::signals::{InputMode, LinkConfig, Missing, SignalMap};
 use std::net::UdpSocket;
 use std::time::{Duration, Instant};
 
@@ -12,7 +13,7 @@ fn link(missing: Missing, timeout: f64) -> (Link, UdpSocket) {
     let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
     let map = SignalMap {
         link: LinkConfig { sender_id: 3, peer_id: PEER, timeout, missing, send_every: 1, key: None },
-        inputs: vec![Input::Ambient, Input::Fan],
+        inputs: vec![Some(ambient_input(45.0)), Some(fan_input())],
         outputs: vec![],
         mode: InputMode::Heat,
     };

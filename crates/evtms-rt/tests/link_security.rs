@@ -2,16 +2,17 @@
 //! without the key or with a wrong tag are dropped and counted, and the real peer's values
 //! keep coming through; non-finite input values are refused and counted.
 
+use evtms_core::schema::{ambient_input, fan_input, heat_input, pump_cmd_input, speed_input};
 use evtms_rt::auth::Key;
 use evtms_rt::link::{Consume, Link, check_addresses, exposure_warning};
 use evtms_rt::protocol::{Frame, MAX_DATAGRAM, Sender, decode_header, encode_frame, verify_tag};
-use evtms_rt::signals::{Input, InputMode, LinkConfig, Missing, SignalMap};
+use evtms_rt::signals::{InputMode, LinkConfig, Missing, SignalMap};
 use std::net::{SocketAddr, UdpSocket};
 use std::time::{Duration, Instant};
 
 const PEER: u32 = 7;
 
-fn link(key: Option<Key>, inputs: Vec<Input>) -> (Link, UdpSocket) {
+fn link(key: Option<Key>, inputs: Vec<Option<evtms_core::schema::InputSpec>>) -> (Link, UdpSocket) {
     let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
     let map = SignalMap {
         link: LinkConfig { sender_id: 3, peer_id: PEER, timeout: 1.0, missing: Missing::Hold, send_every: 1, key },
@@ -24,7 +25,7 @@ fn link(key: Option<Key>, inputs: Vec<Input>) -> (Link, UdpSocket) {
 }
 
 fn two_inputs(key: Option<Key>) -> (Link, UdpSocket) {
-    link(key, vec![Input::Ambient, Input::Fan])
+    link(key, vec![Some(ambient_input(45.0)), Some(fan_input())])
 }
 
 /// Polls until `n` datagrams in all have been received (or a second passes).
@@ -178,7 +179,8 @@ fn a_keyed_link_tags_what_it_sends_and_an_unkeyed_one_refuses_tags() {
 
 #[test]
 fn non_finite_input_values_are_refused_and_counted() {
-    let (mut l, socket) = link(None, vec![Input::MotorHeat(0), Input::Speed, Input::PumpCmd(0)]);
+    let (mut l, socket) =
+        link(None, vec![Some(heat_input("motor_FL_heat_w", 0)), Some(speed_input()), Some(pump_cmd_input("p", 0))]);
     let to = l.local_addr().unwrap();
     let mut p = Peer { tx: Sender::with_session(PEER, 1, None), socket, to };
     p.send(0.0, &[1000.0, 50.0, 0.5]);
@@ -186,8 +188,8 @@ fn non_finite_input_values_are_refused_and_counted() {
     p.send(0.002, &[f64::NEG_INFINITY, 60.0, 0.7]);
     settle(&mut l, 3);
     let r = l.report();
-    // NaN and ±inf heat and speed: 3 refused; a NaN pump command means flow control, kept
-    assert_eq!(r.rejected_values, 3, "{r:?}");
+    // NaN and ±inf heat and speed, a NaN pump command: 4 refused (the schema's one policy)
+    assert_eq!(r.rejected_values, 4, "{r:?}");
     assert_eq!(r.rx.accepted, 3);
     l.take_up(1.0);
     assert_eq!((l.value(0, 1.0), l.value(1, 1.0), l.value(2, 1.0)), (1000.0, 60.0, 0.7));

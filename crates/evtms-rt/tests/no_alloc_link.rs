@@ -1,10 +1,11 @@
 //! The exchange part of a period never allocates, with a key too: tagging, verifying,
 //! accepting, and the link's send, poll and take-up. Counted with a global allocator.
 
+use evtms_core::schema::{heat_input, speed_input};
 use evtms_rt::auth::Key;
 use evtms_rt::link::{Consume, Link};
 use evtms_rt::protocol::{MAX_DATAGRAM, Receiver, Sender};
-use evtms_rt::signals::{Input, InputMode, LinkConfig, Missing, SignalMap};
+use evtms_rt::signals::{InputMode, LinkConfig, Missing, SignalMap};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::net::UdpSocket;
@@ -71,7 +72,7 @@ fn a_keyed_link_exchanges_without_allocating() {
             send_every: 1,
             key: Some(key.clone()),
         },
-        inputs: vec![Input::MotorHeat(0), Input::Speed],
+        inputs: vec![Some(heat_input("motor_FL_heat_w", 0)), Some(speed_input())],
         outputs: vec![0, 1],
         mode: InputMode::Heat,
     };

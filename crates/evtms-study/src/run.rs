@@ -14,7 +14,7 @@ use evtms_solve::run::{RunError, RunOptions, RunReport, run_offline};
 use evtms_solve::sink::{Sink, Tee};
 use serde::Serialize;
 
-pub use evtms_model::{ConditionSettings, RunConditions, build, build_with, heat_input_names, layout_with};
+pub use evtms_model::{Bench, ConditionSettings, RunConditions, build, build_with, heat_input_names, layout_with};
 use std::time::Instant;
 
 /// Minimum flows over the run by component type.

@@ -14,9 +14,10 @@ use evtms_io::vehicle::load_vehicle;
 use evtms_rt::host::{HostBaseline, check_host, host_baseline};
 use evtms_rt::link::{Consume, Link, check_addresses, exposure_warning};
 use evtms_rt::pace::Pace;
-use evtms_rt::runner::{RtOptions, RtReport, StopReason, run_rt};
+use evtms_rt::runner::{RtOptions, RtReport, StopReason, rt_driver, run_rt};
 use evtms_rt::signals::{InputMode, SignalMap};
 use evtms_rt::signals_file::load_signals;
+use evtms_study::run::Bench;
 use evtms_study::run::{build, build_with};
 use serde::Serialize;
 use std::net::SocketAddr;
@@ -171,16 +172,16 @@ pub fn run(a: Args) -> Result<()> {
     // the model's output columns and pumps, for the names in the signals file
     let (probe, _) = build_with(&layout, None, Source::Held, 0.0, &cond);
     let columns = evtms_core::system::Observed::output_names(&probe);
-    let pumps: Vec<String> = probe.tms.net.pumps.iter().map(|p| p.name.clone()).collect();
+    let available = evtms_core::schema::all_inputs(&probe.tms, cond.ambient_c);
     let map = match (&signals, &a.signals) {
         (Some(s), Some(path)) => Some(
-            SignalMap::resolve(s, &pumps, &columns, cycle.is_some())
+            SignalMap::resolve(s, &available, &columns, cycle.is_some())
                 .map_err(|e| UsageError(format!("{}: {e}", path.display())))?,
         ),
         _ => None,
     };
     let mode = map.as_ref().map(|m| m.mode).unwrap_or(InputMode::Cycle);
-    let (mut model, mut x) = match (mode, &cycle) {
+    let (model, x) = match (mode, &cycle) {
         (InputMode::Cycle, Some(c)) => build(&layout, &vehicle, c, &cond),
         (InputMode::Torque, _) => build_with(&layout, Some(&vehicle), Source::DriveHeld, kmh_to_ms(0.0), &cond),
         _ => build_with(&layout, None, Source::Held, 0.0, &cond),
@@ -228,21 +229,21 @@ pub fn run(a: Args) -> Result<()> {
         eprintln!("evtms: real-time priority: {granted}");
     }
     let t0 = cycle.as_ref().map(|c| c.t_start()).unwrap_or(0.0);
-    let edrive = Some(vehicle.edrive.clone());
-    let r = vehicle.vehicle.wheel_radius_m;
+    let bench = Bench { edrive: vehicle.edrive.clone(), wheel_radius: vehicle.vehicle.wheel_radius_m };
+    let mut driver = rt_driver(model, x, t0, &opts, link.as_ref().map(|l| &l.map), Some(bench))?;
     let report = match set {
         Some(set) => {
             let csv_path = set.path().join("timeseries.csv");
             let mut csv = CsvSink::create(&csv_path, 1)
                 .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", csv_path.display()))?;
-            let rep = run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut csv)?;
+            let rep = run_rt(&mut driver, link.as_mut(), &opts, &mut csv)?;
             write_json(&set.path().join("report.json"), &Summary { run: &rep, host_baseline: baseline.as_ref() })?;
             // what was measured is put in place whatever ended the run (the end, a signal,
             // failed steps): the report says which
             set.commit("rt")?;
             rep
         }
-        None => run_rt(&mut model, &mut x, t0, link.as_mut(), edrive, r, &opts, &mut evtms_solve::NullSink)?,
+        None => run_rt(&mut driver, link.as_mut(), &opts, &mut evtms_solve::NullSink)?,
     };
     let dir = a.out.as_deref();
     if a.json {

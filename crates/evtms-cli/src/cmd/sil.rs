@@ -130,7 +130,7 @@ pub fn run(a: Args) -> Result<()> {
         }
     });
     // the reference: the monolithic model with the same fixed step; then the two nodes
-    let (mut mono, mut xm) = build(&layout, &vehicle, &cycle, &cond);
+    let (mono, xm) = build(&layout, &vehicle, &cycle, &cond);
     let study = SilStudy {
         layout: layout.name.clone(),
         cycle: cycle.name().to_string(),
@@ -145,7 +145,7 @@ pub fn run(a: Args) -> Result<()> {
     args.extend(["--step-ms".into(), a.step_ms.to_string(), "--duration-s".into(), duration.to_string()]);
     args.extend(a.conditions.to_args());
     let node = NodeCommand { program: std::env::current_exe().context("finding the evtms executable")?, args };
-    let c = run_study(&study, &mut mono, &mut xm, vehicle.vehicle.wheel_radius_m, &node, &dir);
+    let c = run_study(&study, mono, xm, &node, &dir);
     interrupted(&dir, set.is_some())?;
     let c = c?;
     let shim_report = c.shim;
@@ -252,14 +252,15 @@ pub fn run_node(a: NodeArgs) -> Result<()> {
     let h = a.step_ms * 1e-3;
     match a.role.as_str() {
         "drive" => {
-            let mut drive = CycleDrive::new(vehicle.drive_model(), cycle);
-            let rep = drive_node(&mut drive, a.shim, h, a.duration_s)?;
+            let drive = CycleDrive::new(vehicle.drive_model(), cycle);
+            let rep = drive_node(drive, a.shim, h, a.duration_s)?;
             write_json(&dir.join("report.json"), &rep)?;
         }
         "tms" => {
-            let (mut m, mut x) = build_with(&layout, None, Source::Held, 0.0, &cond);
+            let (m, x) = build_with(&layout, None, Source::Held, 0.0, &cond);
             let mut csv = CsvSink::create(&dir.join("timeseries.csv"), 1)?;
-            let rep = tms_node(&mut m, &mut x, cycle.t_start(), a.shim, h, a.duration_s, &mut csv)?;
+            let t0 = cycle.t_start();
+            let rep = tms_node(m, x, t0, a.shim, h, a.duration_s, &mut csv)?;
             write_json(&dir.join("report.json"), &rep)?;
         }
         other => return Err(UsageError(format!("--role {other}: `drive` or `tms`")).into()),
