@@ -244,14 +244,7 @@ pub fn find<'a>(specs: &'a [InputSpec], name: &str) -> Option<&'a InputSpec> {
     specs.iter().find(|s| s.name == name)
 }
 
-/// One output column.
-#[derive(Debug, Clone, PartialEq)]
-pub struct OutputSpec {
-    /// name, unit in the name
-    pub name: String,
-    /// unit (FMI style)
-    pub unit: &'static str,
-}
+pub use crate::system::OutputSpec;
 
 /// A typed handle on an output column: looked up by name once, read by index after.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

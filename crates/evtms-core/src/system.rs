@@ -162,10 +162,32 @@ pub trait Scheduled: OdeSystem {
     fn enter_interval(&mut self, t: f64) -> f64;
 }
 
+/// One output column, declared where the model makes it: its name (unit in the name) and
+/// its unit (FMI style: `degC`, `W`, `l/min`, `1` for a ratio). Tables, real-time signals,
+/// FMU and DCP variables take both from here; nothing parses a unit out of a name.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputSpec {
+    /// name, unit in the name (`motor_FL_body_c`)
+    pub name: String,
+    /// unit (FMI style)
+    pub unit: &'static str,
+}
+
+impl OutputSpec {
+    /// An output `name` in `unit`.
+    pub fn new(name: impl Into<String>, unit: &'static str) -> Self {
+        Self { name: name.into(), unit }
+    }
+}
+
 /// A model that reports output quantities (derived from state and inputs).
 pub trait Observed {
+    /// Output columns with their units, in the order [`Observed::observe`] fills them.
+    fn outputs(&self) -> Vec<OutputSpec>;
     /// Output column names, each carrying its unit (`speed_kmh`, `motor_FL_heat_w`).
-    fn output_names(&self) -> Vec<String>;
+    fn output_names(&self) -> Vec<String> {
+        self.outputs().into_iter().map(|o| o.name).collect()
+    }
     /// Fills `out` (one value per column) at time `t` for state `x`; no allocation.
     fn observe(&self, t: f64, x: &[f64], out: &mut [f64]);
 }

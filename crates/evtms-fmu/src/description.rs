@@ -6,7 +6,7 @@ use std::fmt::Write;
 
 /// The FMI units used by the variables, with their SI base units: (name, base-unit
 /// attributes).
-const UNITS: [(&str, &str); 11] = [
+pub const UNITS: [(&str, &str); 14] = [
     ("s", r#"s="1""#),
     ("degC", r#"K="1" offset="273.15""#),
     ("K", r#"K="1""#),
@@ -17,6 +17,9 @@ const UNITS: [(&str, &str); 11] = [
     ("l/min", r#"m="3" s="-1" factor="1.6666666666666667e-05""#),
     ("km/h", r#"m="1" s="-1" factor="0.2777777777777778""#),
     ("rpm", r#"rad="1" s="-1" factor="0.10471975511965977""#),
+    ("N", r#"kg="1" m="1" s="-2""#),
+    ("N.m", r#"kg="1" m="2" s="-2""#),
+    ("m/s2", r#"m="1" s="-2""#),
     ("1", ""),
 ];
 

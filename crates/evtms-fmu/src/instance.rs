@@ -10,7 +10,7 @@ use evtms_core::schema::InputKind;
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_core::tms::integral;
 use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
-use evtms_model::{FixedDriver, RunConditions, build_with, layout_with};
+use evtms_model::{FixedDriver, RunConditions, Scenario, ScenarioError, layout_with};
 use evtms_solve::FixedOptions;
 
 /// The FMI state of an instance.
@@ -73,7 +73,7 @@ impl Instance {
             return Err(FmuError::Token { given: token.to_string(), expected: setup.config.token.clone() });
         }
         let cond = setup.config.conditions.to_run();
-        let (model, x) = Self::build(&setup, &cond, 0.0);
+        let (model, x) = Self::build(&setup, &cond, 0.0)?;
         let vars = Variables::new(&model, setup.config.part, setup.config.drive_input, &starts(&setup));
         let driver = Self::driver(&setup, model, x, 0.0, &vars)?;
         let input_kinds = vars
@@ -112,11 +112,18 @@ impl Instance {
         Ok(inst)
     }
 
-    fn build(setup: &Setup, cond: &RunConditions, v0: f64) -> (CoupledModel, Vec<f64>) {
-        match setup.config.part {
-            Part::Tms => build_with(&setup.layout, None, Source::Held, 0.0, cond),
-            Part::Full => build_with(&setup.layout, setup.vehicle.as_ref(), Source::DriveHeld, v0, cond),
-        }
+    /// The model of the FMU's scenario (conditions checked by the model's own rules), the car
+    /// at `v0` at the start (part `full`) \[m/s\].
+    fn build(setup: &Setup, cond: &RunConditions, v0: f64) -> Result<(CoupledModel, Vec<f64>), FmuError> {
+        let (source, vehicle) = match setup.config.part {
+            Part::Tms => (Source::Held, None),
+            Part::Full => (Source::DriveHeld, setup.vehicle.clone()),
+        };
+        let s = Scenario::new(setup.layout.clone(), vehicle, source, "fmu", *cond).map_err(|e| match e {
+            ScenarioError::Condition(c) => FmuError::Value { name: c.key.into(), value: c.value, why: c.rule.into() },
+            other => FmuError::Resources(other.to_string()),
+        })?;
+        Ok(s.with_start_speed(v0).build())
     }
 
     /// The driver of a freshly built model at time `t`.
@@ -218,7 +225,10 @@ impl Instance {
         }
         .map(|v| kmh_to_ms(v.max(0.0)))
         .unwrap_or(0.0);
-        let (model, x) = Self::build(&self.setup, &cond, v0);
+        let (model, x) = match Self::build(&self.setup, &cond, v0) {
+            Ok(m) => m,
+            Err(e) => return self.fail(e),
+        };
         self.set_min_flows();
         self.t = self.t_start;
         self.setpoint_prev = None;
@@ -400,8 +410,10 @@ impl Instance {
     /// Back to the state after instantiation (start values).
     pub fn reset(&mut self) {
         let cond = self.setup.config.conditions.to_run();
-        let (model, x) = Self::build(&self.setup, &cond, 0.0);
-        if let Ok(d) = Self::driver(&self.setup, model, x, 0.0, &self.vars) {
+        // the conditions of the resources passed when the instance was made
+        if let Ok((model, x)) = Self::build(&self.setup, &cond, 0.0)
+            && let Ok(d) = Self::driver(&self.setup, model, x, 0.0, &self.vars)
+        {
             self.driver = d;
         }
         self.t = 0.0;

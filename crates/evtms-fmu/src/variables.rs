@@ -148,28 +148,6 @@ pub struct Starts {
     pub fan: f64,
 }
 
-/// The FMI unit of a column name, from its unit suffix.
-pub fn unit_of(name: &str) -> &'static str {
-    const SUFFIXES: [(&str, &str); 10] = [
-        ("_w_per_k", "W/K"),
-        ("_c", "degC"),
-        ("_kw", "kW"),
-        ("_w", "W"),
-        ("_lpm", "l/min"),
-        ("_kmh", "km/h"),
-        ("_kj", "kJ"),
-        ("_k", "K"),
-        ("_s", "s"),
-        ("_rpm", "rpm"),
-    ];
-    for (s, u) in SUFFIXES {
-        if name.ends_with(s) {
-            return u;
-        }
-    }
-    "1"
-}
-
 /// A description of a model output column from its name.
 pub fn describe(name: &str) -> String {
     let s = |t: &str| t.to_string();
@@ -277,6 +255,7 @@ impl Variables {
                 ParamKind::InitialTemp,
                 Variability::Fixed,
                 starts.initial_temp_c,
+                "degC",
                 "initial temperature of every mass and of the coolant",
             ),
             (
@@ -284,6 +263,7 @@ impl Variables {
                 ParamKind::MotorMinFlow,
                 Variability::Tunable,
                 starts.motor_min_flow_lpm,
+                "l/min",
                 "minimum coolant flow the flow control keeps in each motor",
             ),
             (
@@ -291,6 +271,7 @@ impl Variables {
                 ParamKind::InverterMinFlow,
                 Variability::Tunable,
                 starts.inverter_min_flow_lpm,
+                "l/min",
                 "minimum coolant flow the flow control keeps in each inverter",
             ),
         ];
@@ -300,6 +281,7 @@ impl Variables {
                 ParamKind::Ambient,
                 Variability::Tunable,
                 starts.ambient_c,
+                "degC",
                 "ambient temperature",
             ));
             if drive_input == DriveInput::Torque {
@@ -308,34 +290,36 @@ impl Variables {
                     ParamKind::InitialSpeed,
                     Variability::Fixed,
                     0.0,
+                    "km/h",
                     "vehicle speed at the start",
                 ));
             }
         }
         let n_params = params.len();
-        for (i, (name, kind, variability, start, description)) in params.into_iter().enumerate() {
+        for (i, (name, kind, variability, start, unit, description)) in params.into_iter().enumerate() {
             list.push(Variable {
                 name: name.into(),
                 vr: list.len() as u32,
                 causality: Causality::Parameter,
                 variability,
                 start: Some(start),
-                unit: unit_of(name),
+                unit,
                 description: description.into(),
                 role: Role::Parameter(i, kind),
             });
         }
         let taken: Vec<String> = list.iter().map(|v| v.name.clone()).collect();
-        for (c, name) in model.output_names().into_iter().enumerate() {
+        for (c, out) in model.outputs().into_iter().enumerate() {
             // time is `time`; a TMS alone has no wheel power
-            if taken.contains(&name) || name == "time_s" || (part == Part::Tms && name == "wheel_power_kw") {
+            if taken.contains(&out.name) || out.name == "time_s" || (part == Part::Tms && out.name == "wheel_power_kw")
+            {
                 continue;
             }
             list.push(Variable {
                 vr: list.len() as u32,
-                unit: unit_of(&name),
-                description: describe(&name),
-                name,
+                unit: out.unit,
+                description: describe(&out.name),
+                name: out.name,
                 causality: Causality::Output,
                 variability: Variability::Continuous,
                 start: None,

@@ -204,3 +204,29 @@ fn full_fmu_driven_by_road_load_torques_cruises_and_heats_by_the_maps() {
     }
     assert!(inst.get_real(vr(&inst, "speed_kmh")).unwrap() < 49.0);
 }
+
+#[test]
+fn every_variable_has_a_declared_unit_defined_in_the_description() {
+    // units come from the schema and the models' output declarations, never from names; each
+    // one must be a unit the model description defines (with its SI base)
+    for (part, tag) in [(Part::Tms, "units-tms"), (Part::Full, "units-full")] {
+        let inst = instance(part, tag);
+        for v in &inst.vars.list {
+            assert!(
+                evtms_fmu::description::UNITS.iter().any(|(u, _)| *u == v.unit),
+                "{part:?}: {} has unit {:?}, not defined",
+                v.name,
+                v.unit
+            );
+        }
+        let unit = |n: &str| inst.vars.list.iter().find(|v| v.name == n).map(|v| v.unit);
+        assert_eq!(unit("motor_FL_body_c"), Some("degC"));
+        assert_eq!(unit("flow_motor_FL_lpm"), Some("l/min"));
+        assert_eq!(unit("pump_power_w"), Some("W"));
+        assert_eq!(unit("radiator_ua_fluid_body_w_per_k"), Some("W/K"));
+        if part == Part::Full {
+            assert_eq!(unit("speed_setpoint_kmh"), Some("km/h"));
+            assert_eq!(unit("ambient_c"), Some("degC"), "a parameter of the full part");
+        }
+    }
+}

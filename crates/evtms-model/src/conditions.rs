@@ -55,6 +55,69 @@ impl Default for RunConditions {
     }
 }
 
+/// A run condition out of its range: the key (as in a settings file; the command line
+/// spells it `--ambient-c`), the value, and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{key} {value}: {rule}")]
+pub struct ConditionError {
+    /// the condition's key
+    pub key: &'static str,
+    /// the value given
+    pub value: f64,
+    /// what it must be
+    pub rule: String,
+}
+
+fn within(key: &'static str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ConditionError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        let n = |x: f64| {
+            let a = x.abs();
+            if a != 0.0 && !(1e-3..1e6).contains(&a) { format!("{x:e}") } else { format!("{x}") }
+        };
+        Err(ConditionError {
+            key, value: v, rule: format!("must lie in {}…{} {unit}", n(lo), n(hi)).trim_end().into()
+        })
+    }
+}
+
+impl RunConditions {
+    /// Checks every condition against its range, once, where a scenario is made.
+    pub fn validate(&self) -> Result<(), ConditionError> {
+        within("ambient_c", self.ambient_c, -40.0, 60.0, "°C")?;
+        if let Some(t) = self.initial_temp_c {
+            within("initial_temp_c", t, -40.0, 120.0, "°C")?;
+        }
+        for (key, q) in
+            [("motor_min_flow_lpm", self.motor_min_flow_lpm), ("inverter_min_flow_lpm", self.inverter_min_flow_lpm)]
+        {
+            if let Some(q) = q
+                && !(q.is_finite() && q > 0.0 && q <= 100.0)
+            {
+                return Err(ConditionError { key, value: q, rule: "a flow target must lie in (0, 100] l/min".into() });
+            }
+        }
+        for (key, t) in
+            [("motor_max_inlet_c", self.motor_max_inlet_c), ("inverter_max_inlet_c", self.inverter_max_inlet_c)]
+        {
+            if let Some(t) = t {
+                within(key, t, 0.0, 150.0, "°C")?;
+            }
+        }
+        within("fan", self.fan, 0.0, 1.0, "")?;
+        within("rtol", self.ros.rtol, 1e-8, 1e-3, "")?;
+        if !(self.sample_hz.is_finite() && self.sample_hz > 0.0 && self.sample_hz <= 100.0) {
+            return Err(ConditionError {
+                key: "sample_hz",
+                value: self.sample_hz,
+                rule: "must lie in (0, 100] Hz".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
 /// The run conditions a user sets (command-line options, FMU resources), without the
 /// integrator settings: what [`RunConditions`] is built from, and what can be stored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

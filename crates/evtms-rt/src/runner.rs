@@ -12,6 +12,7 @@
 use crate::link::{Link, LinkReport};
 use crate::pace::{Pace, Pacer, StepTimer, TimingSummary};
 use crate::signals::{InputMode, SignalMap};
+use evtms_core::schema::Output;
 use evtms_core::system::Observed;
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_model::{Bench, FixedDriver, StepStatus};
@@ -166,10 +167,10 @@ pub fn run_rt(
     // the driver input each incoming value sets
     let index: Vec<Option<usize>> = link.as_ref().map(|l| l.map.driver_inputs().1).unwrap_or_default();
     debug_assert_eq!(index.iter().flatten().count(), d.inputs().len(), "the driver takes the link's inputs");
-    let names = d.model.output_names();
-    let col = |n: &str| names.iter().position(|c| c == n);
+    let outputs = d.model.outputs();
+    let col = |n: &str| Output::find(&outputs, n);
     let (c_motor, c_inv, c_pump) = (col("motor_body_max_c"), col("inverter_body_max_c"), col("pump_power_w"));
-    let mut columns = names.clone();
+    let mut columns: Vec<String> = outputs.iter().map(|o| o.name.clone()).collect();
     columns.push(FAILED_STEPS_COLUMN.to_string());
     let width = columns.len();
     sink.begin(&columns)?;
@@ -302,7 +303,7 @@ pub fn run_rt(
     }
     sink.end()?;
     let out = d.outputs();
-    let get = |c: Option<usize>| c.map(|i| out[i]).unwrap_or(f64::NAN);
+    let get = |c: Option<Output>| c.map(|o| o.of(out)).unwrap_or(f64::NAN);
     let (motor_body_max_c, inverter_body_max_c, pump_power_w) = (get(c_motor), get(c_inv), get(c_pump));
     Ok(RtReport {
         mode,

@@ -4,7 +4,7 @@
 use crate::drive::SolverSummary;
 use evtms_core::circuit::Layout;
 use evtms_core::hydraulic::{FlowKind, Network};
-use evtms_core::system::{Observed, OdeSystem, Pattern, Scheduled, StateInfo};
+use evtms_core::system::{Observed, OdeSystem, OutputSpec, Pattern, Scheduled, StateInfo};
 use evtms_core::units::{m3s_to_lpm, pa_to_kpa};
 
 use evtms_solve::rosenbrock::RosOptions;
@@ -45,13 +45,16 @@ impl Scheduled for HydraulicSystem {
 }
 
 impl Observed for HydraulicSystem {
-    fn output_names(&self) -> Vec<String> {
-        let mut v = vec!["time_s".to_string()];
-        v.extend(self.net.branches.iter().map(|b| format!("flow_{}_lpm", b.name)));
-        v.extend(self.net.nodes.iter().map(|n| format!("pressure_{}_kpa", n.name)));
+    fn outputs(&self) -> Vec<OutputSpec> {
+        fn o(name: impl Into<String>, unit: &'static str) -> OutputSpec {
+            OutputSpec::new(name, unit)
+        }
+        let mut v = vec![o("time_s", "s")];
+        v.extend(self.net.branches.iter().map(|b| o(format!("flow_{}_lpm", b.name), "l/min")));
+        v.extend(self.net.nodes.iter().map(|n| o(format!("pressure_{}_kpa", n.name), "kPa")));
         for p in &self.net.pumps {
-            v.push(format!("cmd_{}", p.name));
-            v.push(format!("power_{}_w", p.name));
+            v.push(o(format!("cmd_{}", p.name), "1"));
+            v.push(o(format!("power_{}_w", p.name), "W"));
         }
         v
     }

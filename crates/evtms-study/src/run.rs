@@ -14,7 +14,10 @@ use evtms_solve::run::{RunError, RunOptions, RunReport, run_offline};
 use evtms_solve::sink::{Sink, Tee};
 use serde::Serialize;
 
-pub use evtms_model::{Bench, ConditionSettings, RunConditions, build, build_with, heat_input_names, layout_with};
+pub use evtms_model::{
+    Bench, ConditionError, ConditionSettings, RunConditions, Scenario, ScenarioError, build, build_with,
+    heat_input_names, layout_with,
+};
 use std::time::Instant;
 
 /// Minimum flows over the run by component type.
@@ -126,45 +129,14 @@ pub struct RunResult {
     pub report: RunReport,
 }
 
-/// Runs `layout` with `vehicle` over `cycle`, sending samples to `sink`.
-pub fn run(
-    layout: &Layout,
-    vehicle: &VehicleConfig,
-    cycle: &DriveCycle,
-    c: &RunConditions,
-    sink: &mut dyn Sink,
-) -> Result<RunResult, RunError> {
+/// Runs scenario `s` over its span (its cycle or its table), sending samples to `sink`. A
+/// scenario whose inputs a driver sets (no span of its own) runs for no time.
+pub fn run_scenario(s: &Scenario, sink: &mut dyn Sink) -> Result<RunResult, RunError> {
     let start = Instant::now();
-    let (mut model, x0) = build(layout, vehicle, cycle, c);
+    let c = &s.conditions;
+    let (mut model, x0) = s.build();
     let mut x = x0.clone();
-    let opts = RunOptions { t0: cycle.t_start(), t_end: cycle.t_end(), sample_dt: Some(1.0 / c.sample_hz), ros: c.ros };
-    let mut ext = ExtremaSink::default();
-    let report = {
-        let mut tee = Tee(sink, &mut ext);
-        run_offline(&mut model, &mut x, &opts, &mut tee, |_| {})?
-    };
-    let wall = start.elapsed().as_secs_f64();
-    let span = (cycle.name(), cycle.t_end() - cycle.t_start());
-    let summary = summarize(layout, &model, span, &x0, &x, &ext, &report, wall, c);
-    Ok(RunResult { summary, state: x, initial: x0, report })
-}
-
-/// Runs the TMS of `layout` alone on a table of inputs (heat powers, vehicle speed, ambient;
-/// linear between rows) named `name`, sending samples to `sink`: the reference of the FMU
-/// (part `tms`) and of any co-simulation that feeds the TMS from elsewhere.
-pub fn run_table(
-    layout: &Layout,
-    table: &InputTable,
-    name: &str,
-    c: &RunConditions,
-    sink: &mut dyn Sink,
-) -> Result<RunResult, RunError> {
-    let start = Instant::now();
-    let (t0, t_end) = (table.time[0], table.time[table.time.len() - 1]);
-    let mut c = *c;
-    c.ambient_c = evtms_core::units::k_to_c(table.rows[0].ambient);
-    let (mut model, x0) = build_with(layout, None, Source::Table(table.clone()), 0.0, &c);
-    let mut x = x0.clone();
+    let (t0, t_end) = s.span().unwrap_or((0.0, 0.0));
     let opts = RunOptions { t0, t_end, sample_dt: Some(1.0 / c.sample_hz), ros: c.ros };
     let mut ext = ExtremaSink::default();
     let report = {
@@ -172,8 +144,52 @@ pub fn run_table(
         run_offline(&mut model, &mut x, &opts, &mut tee, |_| {})?
     };
     let wall = start.elapsed().as_secs_f64();
-    let summary = summarize(layout, &model, (name, t_end - t0), &x0, &x, &ext, &report, wall, &c);
+    let summary = summarize(&s.layout, &model, (&s.name, t_end - t0), &x0, &x, &ext, &report, wall, c);
     Ok(RunResult { summary, state: x, initial: x0, report })
+}
+
+/// Runs `layout` with `vehicle` over `cycle`, sending samples to `sink` (the scenario of
+/// already checked parts).
+pub fn run(
+    layout: &Layout,
+    vehicle: &VehicleConfig,
+    cycle: &DriveCycle,
+    c: &RunConditions,
+    sink: &mut dyn Sink,
+) -> Result<RunResult, RunError> {
+    let s = Scenario {
+        layout: layout.clone(),
+        vehicle: Some(vehicle.clone()),
+        source: Source::Cycle(cycle.clone()),
+        name: cycle.name().to_string(),
+        start_speed: 0.0,
+        conditions: *c,
+    };
+    run_scenario(&s, sink)
+}
+
+/// Runs the TMS of `layout` alone on a table of inputs (heat powers, vehicle speed, ambient;
+/// linear between rows) named `name`, sending samples to `sink`: the reference of the FMU
+/// (part `tms`) and of any co-simulation that feeds the TMS from elsewhere. The ambient of
+/// the conditions is the table's first row's.
+pub fn run_table(
+    layout: &Layout,
+    table: &InputTable,
+    name: &str,
+    c: &RunConditions,
+    sink: &mut dyn Sink,
+) -> Result<RunResult, RunError> {
+    let mut c = *c;
+    c.ambient_c = evtms_core::units::k_to_c(table.rows[0].ambient);
+    let s = Scenario {
+        layout: layout.clone(),
+        vehicle: None,
+        source: Source::Table(table.clone()),
+        name: name.to_string(),
+        start_speed: 0.0,
+        conditions: c,
+    };
+    run_scenario(&s, sink)
 }
 
 /// The summary of a finished run.

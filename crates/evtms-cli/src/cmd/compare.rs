@@ -1,6 +1,7 @@
 //! `evtms compare`: every layout over every cycle, the paper's Table 3 and the best layout.
 
 use super::conditions::ConditionArgs;
+use super::conditions::OutputArgs;
 use crate::UsageError;
 use crate::output::{OutputSet, write_json, write_text};
 use anyhow::Result;
@@ -14,11 +15,12 @@ use evtms_study::run::RunSummary;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Compare layouts over cycles: the paper's Table 3, comparison plots and a recommendation
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Print every run's summary and the recommendation as one JSON object on stdout")), mut_arg("out", |a| a.help("Write table3.md, table3.csv, runs/*.json, recommendation.json and plots to this directory")))]
 pub struct Args {
     /// Layouts, comma-separated: built-in names or layout TOML files
     #[arg(long, value_delimiter = ',', default_value = "A1,A2,B1,B2,B3", value_name = "LIST")]
@@ -28,15 +30,8 @@ pub struct Args {
     cycles: Vec<String>,
     #[command(flatten)]
     conditions: ConditionArgs,
-    /// Print every run's summary and the recommendation as one JSON object on stdout
-    #[arg(long)]
-    json: bool,
-    /// Write table3.md, table3.csv, runs/*.json, recommendation.json and plots to this directory
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    output: OutputArgs,
 }
 
 #[derive(Serialize)]
@@ -55,7 +50,7 @@ pub fn run(a: Args) -> Result<()> {
     check_unique(layouts.iter().map(|l| l.name.as_str()), "--layouts")?;
     check_unique(cycles.iter().map(|c| c.name()), "--cycles")?;
     let vehicle = load_vehicle(a.conditions.vehicle.as_deref())?;
-    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let set = a.output.out.as_deref().map(|d| OutputSet::begin(d, a.output.force)).transpose()?;
     let n = layouts.len() * cycles.len();
     let bar = ProgressBar::new(n as u64);
     bar.set_style(
@@ -74,7 +69,7 @@ pub fn run(a: Args) -> Result<()> {
         written = write_outputs(set.path(), &runs, &rec, &table, &cycles)?;
         set.commit("compare")?;
     }
-    if a.json {
+    if a.output.json {
         let j = CompareJson {
             ambient_c: cond.ambient_c,
             runs: runs.iter().map(|r| &r.summary).collect(),
@@ -93,7 +88,7 @@ pub fn run(a: Args) -> Result<()> {
             cpu,
             rayon::current_num_threads()
         );
-        if let Some(d) = &a.out {
+        if let Some(d) = &a.output.out {
             outln!("wrote {}: {}", d.display(), written.join(", "));
         }
     }

@@ -1,6 +1,7 @@
 //! Run conditions shared by `evtms run` and `evtms compare`, validated once.
 
 use crate::UsageError;
+use evtms_study::run::{ConditionError, ScenarioError};
 use evtms_study::run::{ConditionSettings, RunConditions};
 use std::path::PathBuf;
 
@@ -42,15 +43,6 @@ pub struct ConditionArgs {
     pub rtol: f64,
 }
 
-fn check(name: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), UsageError> {
-    if v.is_finite() && (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        use evtms_io::error::num;
-        Err(UsageError(format!("--{name} {v}: must lie in {}…{} {unit}", num(lo), num(hi)).trim_end().to_string()))
-    }
-}
-
 impl ConditionArgs {
     /// The same conditions as command-line arguments (for a child process).
     pub fn to_args(&self) -> Vec<String> {
@@ -79,30 +71,9 @@ impl ConditionArgs {
         v
     }
 
-    /// The run conditions, or a usage error naming the argument.
+    /// The run conditions, checked once by the model's own rules (`RunConditions::validate`),
+    /// or a usage error naming the argument.
     pub fn conditions(&self) -> Result<RunConditions, UsageError> {
-        check("ambient-c", self.ambient_c, -40.0, 60.0, "°C")?;
-        if let Some(t) = self.initial_temp_c {
-            check("initial-temp-c", t, -40.0, 120.0, "°C")?;
-        }
-        for (name, q) in
-            [("motor-min-flow-lpm", self.motor_min_flow_lpm), ("inverter-min-flow-lpm", self.inverter_min_flow_lpm)]
-        {
-            if let Some(q) = q
-                && !(q.is_finite() && q > 0.0 && q <= 100.0)
-            {
-                return Err(UsageError(format!("--{name} {q}: a flow target must lie in (0, 100] l/min")));
-            }
-        }
-        for (name, t) in
-            [("motor-max-inlet-c", self.motor_max_inlet_c), ("inverter-max-inlet-c", self.inverter_max_inlet_c)]
-        {
-            if let Some(t) = t {
-                check(name, t, 0.0, 150.0, "°C")?;
-            }
-        }
-        check("fan", self.fan, 0.0, 1.0, "")?;
-        check("rtol", self.rtol, 1e-8, 1e-3, "")?;
         let mut c = ConditionSettings {
             ambient_c: self.ambient_c,
             initial_temp_c: self.initial_temp_c,
@@ -116,6 +87,34 @@ impl ConditionArgs {
         .to_run();
         c.ros.atol_scale = self.rtol / c.ros.rtol;
         c.ros.rtol = self.rtol;
+        c.validate().map_err(usage)?;
         Ok(c)
     }
+}
+
+/// A condition out of range as a usage error naming the command-line argument.
+pub fn usage(e: ConditionError) -> UsageError {
+    UsageError(format!("--{} {}: {}", e.key.replace('_', "-"), evtms_io::error::num(e.value), e.rule))
+}
+
+/// A scenario that cannot be made, as a usage error naming the argument.
+pub fn scenario_error(e: ScenarioError) -> UsageError {
+    match e {
+        ScenarioError::Condition(c) => usage(c),
+        other => UsageError(other.to_string()),
+    }
+}
+
+/// Where results go and how they are shown: the options every study command shares.
+#[derive(clap::Args, Debug, Clone)]
+pub struct OutputArgs {
+    /// Print the summary as one JSON object on stdout
+    #[arg(long)]
+    pub json: bool,
+    /// Write the results (files named in the command's help) to this directory: the whole set or nothing
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// With --out: replace the results of an earlier run in DIR (the whole set)
+    #[arg(long)]
+    pub force: bool,
 }

@@ -1,5 +1,6 @@
 //! `evtms drive`: a vehicle over a driving cycle.
 
+use super::conditions::OutputArgs;
 use crate::UsageError;
 use crate::output::{OutputSet, write_json};
 use anyhow::Result;
@@ -14,6 +15,7 @@ use std::path::PathBuf;
 
 /// Drive a vehicle over a cycle: speeds, torques, powers and heat powers of the e-drives
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Print the summary as one JSON object on stdout")), mut_arg("out", |a| a.help("Write timeseries.csv, summary.json and plots (PNG, SVG) to this directory")))]
 pub struct Args {
     /// Driving cycle: a built-in name (see `evtms cycles`) or a CSV file `time_s,speed_kmh[,grade_pct]`
     #[arg(long, value_name = "NAME|FILE")]
@@ -21,15 +23,8 @@ pub struct Args {
     /// Vehicle TOML file (default: the built-in Table 2 car)
     #[arg(long, value_name = "FILE")]
     vehicle: Option<PathBuf>,
-    /// Print the summary as one JSON object on stdout
-    #[arg(long)]
-    json: bool,
-    /// Write timeseries.csv, summary.json and plots (PNG, SVG) to this directory
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    output: OutputArgs,
     /// Output sampling rate of the time series [Hz]
     #[arg(long, default_value_t = 10.0, value_name = "HZ", allow_hyphen_values = true)]
     sample_hz: f64,
@@ -43,10 +38,10 @@ pub fn run(a: Args) -> Result<()> {
     let vehicle = load_vehicle(a.vehicle.as_deref())?;
     let opts = DriveOptions { sample_hz: a.sample_hz, ..DriveOptions::default() };
     let duration_s = cycle.t_end() - cycle.t_start();
-    if a.out.is_some() {
+    if a.output.out.is_some() {
         crate::output::check_rows(duration_s, a.sample_hz)?;
     }
-    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let set = a.output.out.as_deref().map(|d| OutputSet::begin(d, a.output.force)).transpose()?;
     let dir = set.as_ref().map(|s| s.path().to_path_buf());
     let mut mem = PlotSink::new(MAX_PLOT_SAMPLES, |c| {
         ["time_s", "speed_ref_kmh", "speed_kmh", "wheel_power_kw"].contains(&c)
@@ -73,11 +68,11 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(set) = set {
         set.commit("drive")?;
     }
-    if a.json {
+    if a.output.json {
         outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
         print_human(s)?;
-        if let Some(d) = &a.out {
+        if let Some(d) = &a.output.out {
             outln!("wrote {}/timeseries.csv, summary.json, drive.png, drive.svg", d.display());
         }
     }

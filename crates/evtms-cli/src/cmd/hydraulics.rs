@@ -1,6 +1,7 @@
 //! `evtms hydraulics`: a layout's steady operating point under flow control (and its start-up
 //! transient).
 
+use super::conditions::OutputArgs;
 use crate::UsageError;
 use crate::output::{OutputSet, write_json};
 use anyhow::Result;
@@ -15,6 +16,7 @@ use std::path::PathBuf;
 
 /// Solve a layout's coolant network: pump commands, flows, pressure drops, electric power
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Print the operating point as one JSON object")), mut_arg("out", |a| a.help("Directory for summary.json and, with --transient-s, transient.csv and transient.png/.svg")))]
 pub struct Args {
     /// Layout: a built-in name (A1 A2 B1 B2 B3, see `evtms layouts`) or a layout TOML file
     #[arg(long, value_name = "NAME|FILE")]
@@ -25,18 +27,11 @@ pub struct Args {
     /// Coolant temperature everywhere [°C]
     #[arg(long, default_value_t = 45.0, value_name = "C", allow_hyphen_values = true)]
     coolant_temp_c: f64,
-    /// Print the operating point as one JSON object
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    output: OutputArgs,
     /// Also simulate the start-up transient from rest for this long [s] (needs --out)
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     transient_s: Option<f64>,
-    /// Directory for summary.json and, with --transient-s, transient.csv and transient.png/.svg
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -47,7 +42,7 @@ pub fn run(a: Args) -> Result<()> {
         if !(s.is_finite() && s > 0.0 && s <= 3600.0) {
             return Err(UsageError(format!("--transient-s {s}: must lie in (0, 3600] s")).into());
         }
-        if a.out.is_none() {
+        if a.output.out.is_none() {
             return Err(UsageError("--transient-s needs --out DIR for the time series".into()).into());
         }
     }
@@ -55,15 +50,15 @@ pub fn run(a: Args) -> Result<()> {
     let layout = &loaded.layout;
     let temp = c_to_k(a.coolant_temp_c);
     let (summary, _) = operating_point(layout, temp)?;
-    if let Some(d) = &a.out {
-        let set = OutputSet::begin(d, a.force)?;
+    if let Some(d) = &a.output.out {
+        let set = OutputSet::begin(d, a.output.force)?;
         write_json(&set.path().join("summary.json"), &summary)?;
         if let Some(s) = a.transient_s {
             transient(set.path(), layout, temp, s)?;
         }
         set.commit("hydraulics")?;
     }
-    if a.json {
+    if a.output.json {
         outln!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
         print_human(&summary)?;

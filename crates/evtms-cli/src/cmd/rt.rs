@@ -2,11 +2,11 @@
 //! signals with a peer over UDP (X-in-the-loop).
 
 use super::conditions::ConditionArgs;
+use super::conditions::OutputArgs;
 use crate::UsageError;
 use crate::output::{OutputSet, write_json};
 use anyhow::Result;
 use evtms_core::tms::coupled::Source;
-use evtms_core::units::kmh_to_ms;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
@@ -17,8 +17,8 @@ use evtms_rt::pace::Pace;
 use evtms_rt::runner::{RtOptions, RtReport, StopReason, rt_driver, run_rt};
 use evtms_rt::signals::{InputMode, SignalMap};
 use evtms_rt::signals_file::load_signals;
-use evtms_study::run::Bench;
-use evtms_study::run::{build, build_with};
+use evtms_study::run::build_with;
+use evtms_study::run::{Bench, Scenario};
 use serde::Serialize;
 use std::net::SocketAddr;
 use std::path::PathBuf;
@@ -40,6 +40,7 @@ pub enum PaceArg {
 
 /// Run the coupled model in real time with fixed steps, optionally linked to a peer over UDP
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Print the report as one JSON object on stdout")), mut_arg("out", |a| a.help("Write report.json and timeseries.csv (1 Hz) to this directory")))]
 pub struct Args {
     /// Layout: a built-in name (A1 A2 B1 B2 B3) or a layout TOML file
     #[arg(long, value_name = "NAME|FILE", required_unless_present = "check_host")]
@@ -80,15 +81,8 @@ pub struct Args {
     jacobian_period: usize,
     #[command(flatten)]
     conditions: ConditionArgs,
-    /// Print the report as one JSON object on stdout
-    #[arg(long)]
-    json: bool,
-    /// Write report.json and timeseries.csv (1 Hz) to this directory
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    output: OutputArgs,
     /// Only report what decides real-time quality on this host (kernel preemption, isolated
     /// cores, CPU governor, steal time, measured wake-up latency of a 1 ms loop); no model run
     #[arg(long)]
@@ -119,7 +113,7 @@ fn check_host_only(a: &Args) -> Result<()> {
         );
     }
     let r = check_host(Duration::from_secs_f64(a.check_host_s));
-    if a.json {
+    if a.output.json {
         outln!("{}", serde_json::to_string_pretty(&r)?);
     } else {
         out!("{}", r.to_text());
@@ -181,17 +175,20 @@ pub fn run(a: Args) -> Result<()> {
         _ => None,
     };
     let mode = map.as_ref().map(|m| m.mode).unwrap_or(InputMode::Cycle);
-    let (model, x) = match (mode, &cycle) {
-        (InputMode::Cycle, Some(c)) => build(&layout, &vehicle, c, &cond),
-        (InputMode::Torque, _) => build_with(&layout, Some(&vehicle), Source::DriveHeld, kmh_to_ms(0.0), &cond),
-        _ => build_with(&layout, None, Source::Held, 0.0, &cond),
+    let (source, name) = match (mode, &cycle) {
+        (InputMode::Cycle, Some(c)) => (Source::Cycle(c.clone()), c.name().to_string()),
+        (InputMode::Torque, _) => (Source::DriveHeld, "torque inputs".to_string()),
+        _ => (Source::Held, "TMS inputs".to_string()),
     };
+    let scenario = Scenario::new(layout.clone(), Some(vehicle.clone()), source, name, cond)
+        .map_err(super::conditions::scenario_error)?;
+    let (model, x) = scenario.build();
     // SIGINT / SIGTERM from here on end the loop at the end of a period (or before it begins);
     // what was measured is written whole
     evtms_rt::stop::install();
     // the output set (temporary folder, lock, refusal of an earlier run's results without
     // --force) before anything is measured
-    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let set = a.output.out.as_deref().map(|d| OutputSet::begin(d, a.output.force)).transpose()?;
     // the host baseline before the link is bound: the peer's datagrams do not pile up meanwhile
     let baseline = (!a.no_host_baseline).then(|| host_baseline(Duration::from_secs_f64(BASELINE_S)));
     let mut link = match (map, a.peer) {
@@ -245,8 +242,8 @@ pub fn run(a: Args) -> Result<()> {
         }
         None => run_rt(&mut driver, link.as_mut(), &opts, &mut evtms_solve::NullSink)?,
     };
-    let dir = a.out.as_deref();
-    if a.json {
+    let dir = a.output.out.as_deref();
+    if a.output.json {
         outln!("{}", serde_json::to_string_pretty(&Summary { run: &report, host_baseline: baseline.as_ref() })?);
     } else {
         print_human(&layout_arg, &report, baseline.as_ref())?;

@@ -1,33 +1,25 @@
 //! `evtms run`: one layout over one cycle, the coupled drive, coolant and thermal model.
 
-use super::conditions::ConditionArgs;
+use super::conditions::{ConditionArgs, OutputArgs};
 use crate::UsageError;
 use crate::output::{OutputSet, write_json};
 use anyhow::Result;
-use evtms_core::cycle::DriveCycle;
-use evtms_core::tms::coupled::InputTable;
+use evtms_core::tms::coupled::Source;
 use evtms_io::csv_sink::CsvSink;
 use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
 use evtms_io::limits::MAX_PLOT_SAMPLES;
 use evtms_io::plot::{Panel, PlotSink, Series, line_panels};
 use evtms_io::tms_inputs::{columns as tms_input_columns, load_tms_inputs};
-use evtms_io::vehicle::VehicleConfig;
 use evtms_io::vehicle::load_vehicle;
 use evtms_solve::sink::{Select, Sink, Tee};
-use evtms_study::run::{RunSummary, run as run_coupled, run_table};
+use evtms_study::run::{RunSummary, Scenario, run_scenario};
 
-/// What drives the run.
-enum Input {
-    /// the drive model over a cycle
-    Cycle(DriveCycle, Box<VehicleConfig>),
-    /// a table of TMS inputs (and its name)
-    Table(InputTable, String),
-}
 use std::path::{Path, PathBuf};
 
 /// Run a layout over a cycle: coupled e-drive, coolant hydraulics and thermal network
 #[derive(clap::Args)]
+#[command(mut_arg("out", |a| a.help("Write timeseries.csv, summary.json, tms_inputs.csv (a cycle run) and with --plot the figures to this directory")))]
 pub struct Args {
     /// Layout: a built-in name (A1 A2 B1 B2 B3, see `evtms layouts`) or a layout TOML file
     #[arg(long, value_name = "NAME|FILE")]
@@ -41,18 +33,11 @@ pub struct Args {
     inputs: Option<PathBuf>,
     #[command(flatten)]
     conditions: ConditionArgs,
-    /// Print the summary as one JSON object on stdout
-    #[arg(long)]
-    json: bool,
-    /// Write timeseries.csv and summary.json (and with --plot the figures) to this directory
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
+    #[command(flatten)]
+    output: OutputArgs,
     /// With --out: plots of the paper's Figure 6 kind (PNG and SVG)
     #[arg(long)]
     plot: bool,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
     /// Output sampling rate of the time series [Hz]
     #[arg(long, default_value_t = 1.0, value_name = "HZ", allow_hyphen_values = true)]
     sample_hz: f64,
@@ -60,46 +45,47 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let mut cond = a.conditions.conditions()?;
-    if !(a.sample_hz.is_finite() && a.sample_hz > 0.0 && a.sample_hz <= 100.0) {
-        return Err(UsageError(format!("--sample-hz {}: must lie in (0, 100] Hz", a.sample_hz)).into());
-    }
-    if a.plot && a.out.is_none() {
+    cond.sample_hz = a.sample_hz;
+    let (json, out, force) = (a.output.json, a.output.out.clone(), a.output.force);
+    if a.plot && out.is_none() {
         return Err(UsageError("--plot needs --out DIR for the figures".into()).into());
     }
-    cond.sample_hz = a.sample_hz;
     let layout = load_layout(&a.layout, a.conditions.components.as_deref())?.layout;
     let heat = evtms_study::run::heat_input_names(&layout);
-    let source = match (&a.cycle, &a.inputs) {
-        (Some(c), _) => Input::Cycle(load_cycle(c)?, Box::new(load_vehicle(a.conditions.vehicle.as_deref())?)),
-        (None, Some(p)) => Input::Table(load_tms_inputs(p, cond.ambient_c, &heat)?, p.display().to_string()),
+    let scenario = match (&a.cycle, &a.inputs) {
+        (Some(c), _) => {
+            let cycle = load_cycle(c)?;
+            let vehicle = load_vehicle(a.conditions.vehicle.as_deref())?;
+            let name = cycle.name().to_string();
+            Scenario::new(layout, Some(vehicle), Source::Cycle(cycle), name, cond)
+        }
+        (None, Some(p)) => {
+            let table = load_tms_inputs(p, cond.ambient_c, &heat)?;
+            Scenario::new(layout, None, Source::Table(table), p.display().to_string(), cond)
+        }
         (None, None) => return Err(UsageError("give --cycle NAME|FILE or --inputs FILE".into()).into()),
-    };
-    let duration_s = match &source {
-        Input::Cycle(c, _) => c.t_end() - c.t_start(),
-        Input::Table(t, _) => t.time.last().copied().unwrap_or(0.0) - t.time.first().copied().unwrap_or(0.0),
-    };
-    if a.out.is_some() {
-        crate::output::check_rows(duration_s, a.sample_hz)?;
     }
-    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    .map_err(super::conditions::scenario_error)?;
+    let (t0, t_end) = scenario.span().unwrap_or((0.0, 0.0));
+    if out.is_some() {
+        crate::output::check_rows(t_end - t0, a.sample_hz)?;
+    }
+    let cycle_run = matches!(scenario.source, Source::Cycle(_));
+    let set = out.as_deref().map(|d| OutputSet::begin(d, force)).transpose()?;
     let dir = set.as_ref().map(|s| s.path().to_path_buf());
     let mut mem = PlotSink::new(MAX_PLOT_SAMPLES, |c| PLOTTED.contains(&c));
-    let go = |sink: &mut dyn Sink| match &source {
-        Input::Cycle(cycle, vehicle) => run_coupled(&layout, vehicle, cycle, &cond, sink),
-        Input::Table(table, name) => run_table(&layout, table, name, &cond, sink),
-    };
+    let go = |sink: &mut dyn Sink| run_scenario(&scenario, sink);
     let mut written = Vec::new();
     let result = match &dir {
         Some(d) => {
             let mut csv = CsvSink::create(&d.join("timeseries.csv"), 1)?;
             written.push("timeseries.csv".to_string());
             // the TMS inputs of a cycle run, as a table for `--inputs` and for the FMU
-            let mut inputs_csv = match source {
-                Input::Cycle(..) => {
-                    written.push("tms_inputs.csv".to_string());
-                    Some(CsvSink::create(&d.join("tms_inputs.csv"), 1)?)
-                }
-                Input::Table(..) => None,
+            let mut inputs_csv = if cycle_run {
+                written.push("tms_inputs.csv".to_string());
+                Some(CsvSink::create(&d.join("tms_inputs.csv"), 1)?)
+            } else {
+                None
             };
             let mut null = evtms_solve::NullSink;
             let inputs_sink: &mut dyn Sink = match inputs_csv.as_mut() {
@@ -134,11 +120,11 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(set) = set {
         set.commit("run")?;
     }
-    if a.json {
+    if json {
         outln!("{}", serde_json::to_string_pretty(s)?);
     } else {
         print_human(s)?;
-        if let Some(d) = &a.out {
+        if let Some(d) = &out {
             outln!("wrote {}: {}", d.display(), written.join(", "));
         }
     }

@@ -3,6 +3,7 @@
 //! monolithic model stepped the same way.
 
 use super::conditions::ConditionArgs;
+use super::conditions::OutputArgs;
 use crate::UsageError;
 use crate::output::{OutputSet, ScratchDir, out_dir, write_json};
 use anyhow::{Context, Result};
@@ -13,12 +14,13 @@ use evtms_io::cycles::load_cycle;
 use evtms_io::layouts::load_layout;
 use evtms_io::vehicle::load_vehicle;
 use evtms_rt::sil_study::{NodeCommand, SilStudy, drive_node, run_study, tms_node};
-use evtms_study::run::{build, build_with};
+use evtms_study::run::Scenario;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
 /// Split software-in-the-loop: drive and TMS as two processes over UDP, against the monolithic model
 #[derive(clap::Args)]
+#[command(mut_arg("json", |a| a.help("Print the comparison as one JSON object on stdout")), mut_arg("out", |a| a.help("Write comparison.json, the TMS process's timeseries.csv and the reference's to this directory")))]
 pub struct Args {
     /// Layout: a built-in name or a layout TOML file
     #[arg(long, value_name = "NAME|FILE")]
@@ -43,15 +45,8 @@ pub struct Args {
     duration_s: Option<f64>,
     #[command(flatten)]
     conditions: ConditionArgs,
-    /// Print the comparison as one JSON object on stdout
-    #[arg(long)]
-    json: bool,
-    /// Write comparison.json, the TMS process's timeseries.csv and the reference's to this directory
-    #[arg(long, value_name = "DIR")]
-    out: Option<PathBuf>,
-    /// With --out: replace the results of an earlier run in DIR (the whole set)
-    #[arg(long)]
-    force: bool,
+    #[command(flatten)]
+    output: OutputArgs,
 }
 
 /// One node of a split run (started by `evtms sil`; not for direct use)
@@ -111,7 +106,7 @@ pub fn run(a: Args) -> Result<()> {
     // with --out, an output set (temporary folder, lock, refusal of an earlier run's results
     // without --force), put in place whole at the end; without, scratch files removed however
     // the run ends
-    let set = a.out.as_deref().map(|d| OutputSet::begin(d, a.force)).transpose()?;
+    let set = a.output.out.as_deref().map(|d| OutputSet::begin(d, a.output.force)).transpose()?;
     let dir = match &set {
         Some(s) => s.path().to_path_buf(),
         None => {
@@ -119,7 +114,7 @@ pub fn run(a: Args) -> Result<()> {
             out_dir(&d)?
         }
     };
-    let _scratch = a.out.is_none().then(|| ScratchDir(dir.clone()));
+    let _scratch = a.output.out.is_none().then(|| ScratchDir(dir.clone()));
     // a signal ends the run promptly, as before, but stops the nodes and removes what was
     // being written first
     let (watched, with_set) = (dir.clone(), set.is_some());
@@ -130,7 +125,10 @@ pub fn run(a: Args) -> Result<()> {
         }
     });
     // the reference: the monolithic model with the same fixed step; then the two nodes
-    let (mono, xm) = build(&layout, &vehicle, &cycle, &cond);
+    let name = cycle.name().to_string();
+    let mono_scenario = Scenario::new(layout.clone(), Some(vehicle.clone()), Source::Cycle(cycle.clone()), name, cond)
+        .map_err(super::conditions::scenario_error)?;
+    let (mono, xm) = mono_scenario.build();
     let study = SilStudy {
         layout: layout.name.clone(),
         cycle: cycle.name().to_string(),
@@ -154,7 +152,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(set) = set {
         set.commit("sil")?;
     }
-    if a.json {
+    if a.output.json {
         outln!("{}", serde_json::to_string_pretty(&c)?);
     } else {
         outln!(
@@ -190,7 +188,7 @@ pub fn run(a: Args) -> Result<()> {
                 l["timeouts"]
             );
         }
-        match &a.out {
+        match &a.output.out {
             Some(d) => outln!("  {:.2} s wall; files in {}", c.wall_s, d.display()),
             None => outln!("  {:.2} s wall", c.wall_s),
         }
@@ -257,7 +255,9 @@ pub fn run_node(a: NodeArgs) -> Result<()> {
             write_json(&dir.join("report.json"), &rep)?;
         }
         "tms" => {
-            let (m, x) = build_with(&layout, None, Source::Held, 0.0, &cond);
+            let (m, x) = Scenario::new(layout, None, Source::Held, "TMS node", cond)
+                .map_err(super::conditions::scenario_error)?
+                .build();
             let mut csv = CsvSink::create(&dir.join("timeseries.csv"), 1)?;
             let t0 = cycle.t_start();
             let rep = tms_node(m, x, t0, a.shim, h, a.duration_s, &mut csv)?;

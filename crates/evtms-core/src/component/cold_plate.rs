@@ -186,8 +186,8 @@ impl ThermalPart for ColdPlatePart {
     fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64) {
         *e += self.body_capacity * (own[0] - own0[0]);
     }
-    fn outputs(&self) -> &'static [&'static str] {
-        &["inlet_c", "fluid_c", "body_c", "ua_fluid_body_w_per_k"]
+    fn outputs(&self) -> &'static [(&'static str, &'static str)] {
+        &[("inlet_c", "degC"), ("fluid_c", "degC"), ("body_c", "degC"), ("ua_fluid_body_w_per_k", "W/K")]
     }
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
         let tb = v.own[0];

@@ -302,8 +302,8 @@ pub trait ThermalPart: Send + Sync + std::fmt::Debug {
     fn heat_rate(&self, dp: f64, ft_own: &mut [f64]) -> f64;
     /// Adds the heat stored in its masses relative to `own0` to `e` \[J\].
     fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64);
-    /// Its output columns (suffixes after the element's name, unit last).
-    fn outputs(&self) -> &'static [&'static str];
+    /// Its output columns: (suffix after the element's name, unit last; FMI unit).
+    fn outputs(&self) -> &'static [(&'static str, &'static str)];
     /// Fills its output columns and returns what the aggregates read. No allocation.
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation;
     /// Heat-transfer conductances for reports: (fluid–body, body–air) \[W/K\].

@@ -204,8 +204,14 @@ pub struct ThreeMassPart<E> {
 }
 
 /// Output columns of a three-mass component.
-pub const THREE_MASS_OUTPUTS: [&str; 6] =
-    ["inlet_c", "fluid_c", "body_c", "air_c", "ua_fluid_body_w_per_k", "ua_body_air_w_per_k"];
+pub const THREE_MASS_OUTPUTS: [(&str, &str); 6] = [
+    ("inlet_c", "degC"),
+    ("fluid_c", "degC"),
+    ("body_c", "degC"),
+    ("air_c", "degC"),
+    ("ua_fluid_body_w_per_k", "W/K"),
+    ("ua_body_air_w_per_k", "W/K"),
+];
 
 impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
     fn states(&self) -> &'static [&'static str] {
@@ -268,7 +274,7 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
         *e += self.body_capacity * (own[0] - own0[0]);
         *e += self.air_volume * crate::tms::TmsModel::air_volumetric_capacity() * (own[1] - own0[1]);
     }
-    fn outputs(&self) -> &'static [&'static str] {
+    fn outputs(&self) -> &'static [(&'static str, &'static str)] {
         &THREE_MASS_OUTPUTS
     }
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {

@@ -6,7 +6,7 @@
 use super::drive_model::{DriveCommand, DriveModel, idx};
 use super::vehicle::{N_WHEELS, WHEEL_NAMES};
 use crate::cycle::DriveCycle;
-use crate::system::{Observed, OdeSystem, Pattern, Scheduled, StateInfo};
+use crate::system::{Observed, OdeSystem, OutputSpec, Pattern, Scheduled, StateInfo};
 use crate::units::{ms_to_kmh, rads_to_rpm};
 
 /// A drive model and the cycle it follows.
@@ -64,40 +64,33 @@ impl Scheduled for CycleDrive {
 }
 
 /// Output columns of a drive run, in order.
-pub fn drive_output_names() -> Vec<String> {
-    let mut v: Vec<String> = [
-        "time_s",
-        "speed_ref_kmh",
-        "speed_kmh",
-        "speed_error_kmh",
-        "accel_m_per_s2",
-        "wheel_power_kw",
-        "battery_power_kw",
-        "brake_force_n",
+pub fn drive_outputs() -> Vec<OutputSpec> {
+    let mut v: Vec<OutputSpec> = [
+        ("time_s", "s"),
+        ("speed_ref_kmh", "km/h"),
+        ("speed_kmh", "km/h"),
+        ("speed_error_kmh", "km/h"),
+        ("accel_m_per_s2", "m/s2"),
+        ("wheel_power_kw", "kW"),
+        ("battery_power_kw", "kW"),
+        ("brake_force_n", "N"),
     ]
     .iter()
-    .map(|s| s.to_string())
+    .map(|&(n, u)| OutputSpec::new(n, u))
     .collect();
-    for w in WHEEL_NAMES {
-        v.push(format!("torque_{w}_nm"));
+    for (pattern, unit) in
+        [("torque_{}_nm", "N.m"), ("motor_speed_{}_rpm", "rpm"), ("motor_{}_heat_w", "W"), ("inverter_{}_heat_w", "W")]
+    {
+        v.extend(WHEEL_NAMES.iter().map(|w| OutputSpec::new(pattern.replace("{}", w), unit)));
     }
-    for w in WHEEL_NAMES {
-        v.push(format!("motor_speed_{w}_rpm"));
-    }
-    for w in WHEEL_NAMES {
-        v.push(format!("motor_{w}_heat_w"));
-    }
-    for w in WHEEL_NAMES {
-        v.push(format!("inverter_{w}_heat_w"));
-    }
-    v.push("torque_limited".into());
+    v.push(OutputSpec::new("torque_limited", "1"));
     v
 }
 
 /// Number of drive output columns.
 pub const DRIVE_OUTPUTS: usize = 8 + 4 * N_WHEELS + 1;
 
-/// Fills the drive outputs (see [`drive_output_names`]) for state `x` at `t`.
+/// Fills the drive outputs (see [`drive_outputs`]) for state `x` at `t`.
 pub fn observe_drive(model: &DriveModel, t: f64, x: &[f64], out: &mut [f64]) {
     let e = model.eval(t, x);
     let head = [
@@ -122,8 +115,8 @@ pub fn observe_drive(model: &DriveModel, t: f64, x: &[f64], out: &mut [f64]) {
 }
 
 impl Observed for CycleDrive {
-    fn output_names(&self) -> Vec<String> {
-        drive_output_names()
+    fn outputs(&self) -> Vec<OutputSpec> {
+        drive_outputs()
     }
     fn observe(&self, t: f64, x: &[f64], out: &mut [f64]) {
         observe_drive(&self.model, t, x, out)

@@ -3,39 +3,51 @@
 //! inlet, smallest flow), every pump, every branch's flow, and every component's own columns.
 
 use super::coupled::CoupledModel;
-use crate::system::Observed;
+use crate::system::{Observed, OutputSpec};
 use crate::units::{k_to_c, m3s_to_lpm, ms_to_kmh};
 
 /// Columns before the per-group aggregates.
-const HEAD: [&str; 7] =
-    ["time_s", "speed_kmh", "wheel_power_kw", "drive_heat_kw", "radiator_heat_kw", "ambient_c", "pump_power_w"];
+const HEAD: [(&str, &str); 7] = [
+    ("time_s", "s"),
+    ("speed_kmh", "km/h"),
+    ("wheel_power_kw", "kW"),
+    ("drive_heat_kw", "kW"),
+    ("radiator_heat_kw", "kW"),
+    ("ambient_c", "degC"),
+    ("pump_power_w", "W"),
+];
 
 impl Observed for CoupledModel {
-    fn output_names(&self) -> Vec<String> {
+    fn outputs(&self) -> Vec<OutputSpec> {
         let tms = &self.tms;
-        let g = |suffix: &'static str| tms.heated_groups.iter().map(move |&i| format!("{}_{suffix}", tms.groups[i]));
-        let mut v: Vec<String> = HEAD.iter().map(|s| s.to_string()).collect();
-        v.extend(g("body_max_c"));
-        v.extend(g("inlet_max_c"));
-        v.push("derating_margin_min_k".into());
-        v.extend(g("flow_min_lpm"));
-        v.push("pump_efficiency_min".into());
-        v.push("pump_efficiency_max".into());
+        fn o(name: impl Into<String>, unit: &'static str) -> OutputSpec {
+            OutputSpec::new(name, unit)
+        }
+        let g = |suffix: &'static str, unit: &'static str| {
+            tms.heated_groups.iter().map(move |&i| o(format!("{}_{suffix}", tms.groups[i]), unit))
+        };
+        let mut v: Vec<OutputSpec> = HEAD.iter().map(|&(n, u)| o(n, u)).collect();
+        v.extend(g("body_max_c", "degC"));
+        v.extend(g("inlet_max_c", "degC"));
+        v.push(o("derating_margin_min_k", "K"));
+        v.extend(g("flow_min_lpm", "l/min"));
+        v.push(o("pump_efficiency_min", "1"));
+        v.push(o("pump_efficiency_max", "1"));
         for p in &tms.net.pumps {
-            v.push(format!("cmd_{}", p.name));
-            v.push(format!("power_{}_w", p.name));
-            v.push(format!("efficiency_{}", p.name));
+            v.push(o(format!("cmd_{}", p.name), "1"));
+            v.push(o(format!("power_{}_w", p.name), "W"));
+            v.push(o(format!("efficiency_{}", p.name), "1"));
         }
         for b in &tms.net.branches {
-            v.push(format!("flow_{}_lpm", b.name));
+            v.push(o(format!("flow_{}_lpm", b.name), "l/min"));
         }
         for (c, cp) in tms.comps.iter().enumerate() {
             let n = tms.comp_name(c);
             if cp.heat.is_some() {
-                v.push(format!("{n}_heat_w"));
+                v.push(o(format!("{n}_heat_w"), "W"));
             }
-            for s in tms.parts[c].outputs() {
-                v.push(format!("{n}_{s}"));
+            for &(s, unit) in tms.parts[c].outputs() {
+                v.push(o(format!("{n}_{s}"), unit));
             }
         }
         v
