@@ -146,13 +146,20 @@ fn print_human(s: &RunSummary) -> Result<()> {
         100.0 * s.pump_efficiency_min,
         100.0 * s.pump_efficiency_max
     );
-    outln!("  flow min       {:8.2} l/min motor, {:.2} l/min inverter", s.flow_min_lpm.motor, s.flow_min_lpm.inverter);
-    outln!("  warmest motor  {:8.2} °C body, {:.2} °C coolant inlet", s.motor_temp_max_c, s.motor_inlet_temp_max_c);
-    outln!(
-        "  warmest inv.   {:8.2} °C body, {:.2} °C coolant inlet",
-        s.inverter_temp_max_c,
-        s.inverter_inlet_temp_max_c
-    );
+    // one line per heated report group (motor, inverter, battery, …): a layout without
+    // inverters shows none, not NaN
+    for (name, g) in s.groups.iter().filter(|(_, g)| g.body_max_c.is_finite()) {
+        let flow =
+            if g.flow_min_lpm.is_finite() { format!(", flow min {:.2} l/min", g.flow_min_lpm) } else { String::new() };
+        let heat = if g.heat_kj > 0.0 { format!(", {:.1} kJ heat", g.heat_kj) } else { String::new() };
+        outln!(
+            "  {:<14} {:8.2} °C warmest body, {:.2} °C warmest coolant inlet{flow} ({}{heat})",
+            name,
+            g.body_max_c,
+            g.inlet_max_c,
+            if g.components == 1 { "1 component".to_string() } else { format!("{} components", g.components) },
+        );
+    }
     outln!(
         "  derating       {:8.1} s above the inlet limit, smallest margin {:.2} K",
         s.time_above_derating_s,

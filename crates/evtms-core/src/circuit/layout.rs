@@ -158,7 +158,7 @@ impl Layout {
         if heated > crate::tms::MAX_HEAT_INPUTS {
             return Err(TopologyError::TooManyHeated(heated));
         }
-        let is_pump = |e: &NamedElement| matches!(e.component.flow(1.0).element, HydraulicElement::Pump { .. });
+        let is_pump = |e: &NamedElement| e.component.pump_serves().is_some();
         let pumps = self.elements().filter(|e| is_pump(e)).count();
         if pumps > crate::hydraulic::MAX_PUMPS {
             return Err(TopologyError::TooManyPumps(pumps));
@@ -168,7 +168,7 @@ impl Layout {
                 return Err(TopologyError::TwoPumps(b.name.clone()));
             }
             for e in &b.elements {
-                if let HydraulicElement::Pump { serves, .. } = e.component.flow(1.0).element
+                if let Some(serves) = e.component.pump_serves()
                     && !serves.iter().any(|&s| self.branch_min_flow(s) > 0.0)
                 {
                     return Err(TopologyError::PumpServesNothing(e.name.clone()));

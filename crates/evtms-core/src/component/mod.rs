@@ -136,6 +136,11 @@ pub trait Component: Send + Sync + std::fmt::Debug {
     fn min_flow(&self) -> f64 {
         0.0
     }
+    /// For a pump: the branches whose minimum flows it guarantees (by index); `None`: not a
+    /// pump. Cheap (topology checks call it; `flow` builds the whole hydraulic element).
+    fn pump_serves(&self) -> Option<&[usize]> {
+        None
+    }
     /// Its coolant cells (one perfectly mixed cell by default).
     fn cells(&self) -> Vec<CellSpec> {
         vec![CellSpec { divisor: 1.0, ua_ambient: 0.0 }]

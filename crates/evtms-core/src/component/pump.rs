@@ -194,6 +194,9 @@ impl Component for Pump {
             compliance: self.volume / kf,
         }
     }
+    fn pump_serves(&self) -> Option<&[usize]> {
+        Some(&self.serves)
+    }
     fn label(&self) -> String {
         format!("pump {} → {}", self.entry, self.serve_names.join(", "))
     }
