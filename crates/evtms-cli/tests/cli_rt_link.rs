@@ -311,3 +311,58 @@ fn rt_json_has_a_host_baseline_beside_the_step_timing() {
     assert!(v["timing"]["compute_p99_us"].as_f64().is_some());
     assert_eq!(v["stopped_by_signal"], false);
 }
+
+#[test]
+fn any_layouts_heat_inputs_are_signals_and_listed_from_the_schema() {
+    // the battery example's cold plate takes its heat over the link like a motor does
+    let layout = concat!(env!("CARGO_MANIFEST_DIR"), "/../../resources/examples/battery-cold-plate/layout.toml");
+    let listed = evtms(&["rt", "--layout", layout, "--list-signals", "--json"]);
+    assert_eq!(listed.status.code(), Some(0), "{}", String::from_utf8_lossy(&listed.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&listed.stdout).unwrap();
+    let input = v["inputs"].as_array().unwrap().iter().find(|i| i["name"] == "battery_heat_w").expect("listed");
+    assert_eq!(
+        (input["unit"].as_str(), input["min"].as_f64(), input["max"].as_f64()),
+        (Some("W"), Some(0.0), Some(1e6))
+    );
+    let out = v["outputs"].as_array().unwrap().iter().find(|o| o["name"] == "battery_body_c").expect("listed");
+    assert_eq!(out["unit"], "degC");
+
+    let d = tmp_dir("rt-link-battery");
+    let sig = write(
+        &d,
+        "battery.toml",
+        "inputs = [\"battery_heat_w\", \"speed_kmh\"]\noutputs = [\"battery_body_c\"]\n[link]\npeer_id = 2\n",
+    );
+    let peer = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let p = peer.local_addr().unwrap().to_string();
+    let out_dir = d.join("out");
+    let o = out_dir.display().to_string();
+    let mut child = spawn(&[
+        "rt",
+        "--layout",
+        layout,
+        "--peer",
+        &p,
+        "--signals",
+        &sig,
+        "--duration-s",
+        "1",
+        "--json",
+        "--no-host-baseline",
+        "--out",
+        &o,
+    ]);
+    let (to, err) = bound(&mut child);
+    let mut tx = Sender::with_session(2, 1, None);
+    stream(&peer, &mut tx, to, 900, &[5000.0, 0.0]);
+    let (code, v, rest) = finish(child, err);
+    assert_eq!(code, Some(0), "{rest}");
+    assert!(v["link"]["rx"]["accepted"].as_u64().unwrap() > 100, "{}", v["link"]);
+    assert_eq!(v["rejected_inputs"], 0);
+    // the 5 kW reached the plate: its body (a pack of large heat capacity) warms above the 45 °C start
+    let csv = std::fs::read_to_string(out_dir.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let col = lines.next().unwrap().split(',').position(|c| c == "battery_body_c").unwrap();
+    let last: f64 = lines.last().unwrap().split(',').nth(col).unwrap().parse().unwrap();
+    assert!(last > 45.005, "battery body {last} °C");
+}

@@ -87,6 +87,11 @@ pub struct Args {
     /// cores, CPU governor, steal time, measured wake-up latency of a 1 ms loop); no model run
     #[arg(long)]
     check_host: bool,
+    /// Only list the signals a signals file may name for this layout: every input (name, unit,
+    /// range, what it sets) from the input schema and every output (name, unit) the model
+    /// declares; with --json as one JSON object
+    #[arg(long, conflicts_with = "check_host")]
+    list_signals: bool,
     /// How long --check-host measures the wake-up latency [s]
     #[arg(long, default_value_t = 10.0, value_name = "S", allow_negative_numbers = true)]
     check_host_s: f64,
@@ -104,6 +109,46 @@ struct Summary<'a> {
     run: &'a RtReport,
     /// wake-up latency of this host measured before the run (`None`: skipped)
     host_baseline: Option<&'a HostBaseline>,
+}
+
+/// `--list-signals`: the inputs and outputs of the layout's model, from their one declaration.
+fn list_signals(a: &Args, layout_arg: &str, cond: &evtms_study::run::RunConditions) -> Result<()> {
+    let layout = load_layout(layout_arg, a.conditions.components.as_deref())?.layout;
+    let (probe, _) =
+        Scenario::new(layout, None, Source::Held, "signals", *cond).map_err(super::conditions::scenario_error)?.build();
+    let inputs = evtms_core::schema::all_inputs(&probe.tms, cond.ambient_c);
+    let outputs = evtms_core::system::Observed::outputs(&probe);
+    if a.output.json {
+        let v = serde_json::json!({
+            "inputs": inputs.iter().map(|i| serde_json::json!({
+                "name": i.name, "unit": i.unit, "min": i.lo, "max": i.hi, "start": i.start, "description": i.description,
+            })).collect::<Vec<_>>(),
+            "outputs": outputs.iter().map(|o| serde_json::json!({"name": o.name, "unit": o.unit})).collect::<Vec<_>>(),
+        });
+        outln!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    outln!("inputs of {layout_arg} (a value outside its range, or not finite, is rejected and counted):");
+    outln!("| name | unit | min | max | sets |");
+    outln!("|---|---|---|---|---|");
+    for i in &inputs {
+        outln!(
+            "| `{}` | {} | {} | {} | {} |",
+            i.name,
+            i.unit,
+            evtms_io::error::num(i.lo),
+            evtms_io::error::num(i.hi),
+            i.description
+        );
+    }
+    outln!();
+    outln!("outputs of {layout_arg} (with a drive model, `evtms rt --cycle`, the same columns):");
+    outln!("| name | unit |");
+    outln!("|---|---|");
+    for o in &outputs {
+        outln!("| `{}` | {} |", o.name, o.unit);
+    }
+    Ok(())
 }
 
 fn check_host_only(a: &Args) -> Result<()> {
@@ -127,6 +172,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let layout_arg = a.layout.clone().unwrap_or_default();
     let cond = a.conditions.conditions()?;
+    if a.list_signals {
+        return list_signals(&a, &layout_arg, &cond);
+    }
     if !(a.step_ms.is_finite() && (0.1..=100.0).contains(&a.step_ms)) {
         return Err(UsageError(format!("--step-ms {}: must lie in 0.1…100 ms", a.step_ms)).into());
     }
