@@ -50,6 +50,9 @@ enum Command {
     Sil(cmd::sil::Args),
     /// Build a co-simulation FMU (FMI 2.0 or 3.0) of a layout's TMS
     Fmu(cmd::fmu::Args),
+    /// The model as a DCP 1.0 slave (Distributed Co-Simulation Protocol, UDP/IPv4)
+    #[command(subcommand_required = true)]
+    Dcp(cmd::dcp::Args),
     /// One node of `evtms sil` (started by it)
     #[command(hide = true)]
     SilNode(cmd::sil::NodeArgs),
@@ -82,7 +85,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // `evtms rt` and `sil` stop gracefully on SIGINT/SIGTERM by themselves; every other
     // command removes what it was writing (see `interrupt`)
-    if !matches!(cli.command, Command::Rt(_) | Command::Sil(_) | Command::SilNode(_)) {
+    if !matches!(cli.command, Command::Rt(_) | Command::Sil(_) | Command::SilNode(_) | Command::Dcp(_)) {
         interrupt::install();
     }
     stdout_panics_are_errors();
@@ -91,6 +94,7 @@ fn main() -> ExitCode {
         Command::Rt(a) => cmd::rt::run(a),
         Command::Sil(a) => cmd::sil::run(a),
         Command::Fmu(a) => cmd::fmu::run(a),
+        Command::Dcp(a) => cmd::dcp::run(a),
         Command::SilNode(a) => cmd::sil::run_node(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Drive(a) => cmd::drive::run(a),

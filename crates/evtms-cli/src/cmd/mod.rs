@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod conditions;
 pub mod cycles;
+pub mod dcp;
 pub mod drive;
 pub mod fit_curve;
 pub mod fmu;
