@@ -257,6 +257,13 @@ impl SlaveModel {
         self.t
     }
 
+    /// Sets the time without stepping (a caller that counts steps of the time resolution keeps
+    /// the time exact) \[s\].
+    pub fn set_time(&mut self, t: f64) {
+        self.t = t;
+        self.driver.set_time(t);
+    }
+
     /// Whether the safe state is on.
     pub fn safe(&self) -> bool {
         self.safe

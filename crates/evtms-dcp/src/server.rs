@@ -148,6 +148,8 @@ pub struct Server {
     safe_since_sim: f64,
     opts: ServeOptions,
     deregistered: bool,
+    /// steps of the time resolution since the run's time 0 (the time is their count)
+    ticks: u64,
     logged_reject: Vec<bool>,
     /// the summary so far
     pub summary: Summary,
@@ -193,6 +195,7 @@ impl Server {
             safe_since_sim: 0.0,
             opts,
             deregistered: false,
+            ticks: 0,
             logged_reject: vec![false; n_in],
             summary: Summary { bound: local.to_string(), ..Summary::default() },
         })
@@ -497,10 +500,9 @@ impl Server {
                     let _ = self.poll_data_only();
                 }
                 let res_s = self.machine.plan().map(|p| p.res_s).unwrap_or(1e-3);
-                let hc = steps as f64 * res_s;
                 self.check_inputs(self.model.time() - self.last_input_sim);
                 let t0 = Instant::now();
-                let ok = self.step(hc);
+                let ok = self.step(steps, res_s);
                 if self.do_step_us.len() < SAMPLES {
                     self.do_step_us.push(t0.elapsed().as_secs_f32() * 1e6);
                 }
@@ -561,10 +563,15 @@ impl Server {
         }
     }
 
-    /// One communication step of `hc` \[s\]. No allocation, lock or I/O.
-    fn step(&mut self, hc: f64) -> bool {
+    /// One communication step of `steps` steps of the time resolution `res_s` \[s\]. No
+    /// allocation, lock or I/O.
+    fn step(&mut self, steps: u32, res_s: f64) -> bool {
         let safe = self.model.safe();
+        let hc = steps as f64 * res_s;
         let ok = self.model.advance(hc);
+        // the time as a count of steps, so that it does not drift
+        self.ticks += steps as u64;
+        self.model.set_time(self.ticks as f64 * res_s);
         if safe {
             self.summary.safe_state_s += hc;
         }
@@ -590,7 +597,7 @@ impl Server {
         let age = start.saturating_duration_since(self.last_input_wall).as_secs_f64();
         self.check_inputs(age);
         let t0 = Instant::now();
-        let ok = self.step(res_s);
+        let ok = self.step(1, res_s);
         let s = self.srt.as_mut().expect("pacing");
         if s.compute.len() < SAMPLES {
             s.compute.push(t0.elapsed().as_secs_f32() * 1e6);
@@ -675,6 +682,7 @@ impl Server {
             return false;
         }
         self.out_seq = vec![0; plan.outputs.len()];
+        self.ticks = 0;
         self.logged_reject.iter_mut().for_each(|x| *x = false);
         self.summary.srt = None;
         true
