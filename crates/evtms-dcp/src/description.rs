@@ -88,7 +88,8 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
     );
     let _ = writeln!(w, "  <OpMode>");
     let _ = writeln!(w, "    <SoftRealTime/>");
-    let _ = writeln!(w, r#"    <NonRealTime defaultSteps="1" fixedSteps="false" minSteps="1" maxSteps="{max_steps}"/>"#);
+    let _ =
+        writeln!(w, r#"    <NonRealTime defaultSteps="1" fixedSteps="false" minSteps="1" maxSteps="{max_steps}"/>"#);
     let _ = writeln!(w, "  </OpMode>");
     let mut units: Vec<&str> = Vec::new();
     for v in &model.vars.list {
@@ -127,7 +128,9 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
             Causality::Independent => continue,
             Causality::Input => ("Input", "continuous"),
             Causality::Output => ("Output", "continuous"),
-            Causality::Parameter => ("Parameter", if v.variability == Variability::Tunable { "tunable" } else { "fixed" }),
+            Causality::Parameter => {
+                ("Parameter", if v.variability == Variability::Tunable { "tunable" } else { "fixed" })
+            }
         };
         let _ = writeln!(
             w,

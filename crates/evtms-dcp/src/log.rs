@@ -39,7 +39,11 @@ pub const TEMPLATES: [Template; 4] = [
         level: LogLevel::WARNING,
         msg: "[t = %float64 s] no inputs for %float64 s: safe state, every pump at its full command",
     },
-    Template { id: SAFE_OFF, level: LogLevel::INFORMATION, msg: "[t = %float64 s] inputs back after %float64 s in the safe state" },
+    Template {
+        id: SAFE_OFF,
+        level: LogLevel::INFORMATION,
+        msg: "[t = %float64 s] inputs back after %float64 s in the safe state",
+    },
     Template {
         id: INPUT_REJECTED,
         level: LogLevel::WARNING,

@@ -227,13 +227,21 @@ fn allowed(state: State, t: PduType) -> bool {
                 | SENDING_D
         ),
         STC_reset => matches!(state, STOPPED | ERROR_RESOLVED),
-        CFG_time_res | CFG_steps | CFG_input | CFG_output | CFG_clear | CFG_target_network_information
-        | CFG_source_network_information | CFG_parameter | CFG_tunable_parameter | CFG_param_network_information
-        | CFG_logging | CFG_scope => state == CONFIGURATION,
-        DAT_input_output | DAT_parameter => !matches!(
-            state,
-            ALIVE | CONFIGURATION | PREPARING | PREPARED | CONFIGURING | ERROR_RESOLVED
-        ),
+        CFG_time_res
+        | CFG_steps
+        | CFG_input
+        | CFG_output
+        | CFG_clear
+        | CFG_target_network_information
+        | CFG_source_network_information
+        | CFG_parameter
+        | CFG_tunable_parameter
+        | CFG_param_network_information
+        | CFG_logging
+        | CFG_scope => state == CONFIGURATION,
+        DAT_input_output | DAT_parameter => {
+            !matches!(state, ALIVE | CONFIGURATION | PREPARING | PREPARED | CONFIGURING | ERROR_RESOLVED)
+        }
         _ => false,
     }
 }
@@ -610,7 +618,8 @@ impl Machine {
             self.counters.data_refused += 1;
             return DataVerdict::Refused;
         };
-        let in_run = !matches!(self.state, State::CONFIGURED | State::INITIALIZING | State::INITIALIZED | State::SENDING_I);
+        let in_run =
+            !matches!(self.state, State::CONFIGURED | State::INITIALIZING | State::INITIALIZED | State::SENDING_I);
         if kind == PduType::DAT_input_output
             && ((in_run && !p.scope.in_run()) || (!in_run && !p.scope.in_initialization()))
         {

@@ -11,9 +11,9 @@ use evtms_core::schema::{InputKind, InputRejected};
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_core::tms::integral;
 use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
-use evtms_fmu::variables::{Causality, OutputKind, ParamKind, Starts, Variability, Variables};
 /// The role of a variable in the FMU's list.
 pub use evtms_fmu::variables::Role as VarRole;
+use evtms_fmu::variables::{Causality, OutputKind, ParamKind, Starts, Variability, Variables};
 use evtms_fmu::{MAX_INTERNAL_STEPS, Part};
 use evtms_io::vehicle::VehicleConfig;
 use evtms_model::{FixedDriver, RunConditions, StepStatus, build_with, layout_with};
@@ -85,12 +85,20 @@ fn starts(s: &ModelSetup) -> Starts {
 fn build(s: &ModelSetup, c: &RunConditions, v0: f64) -> Result<(CoupledModel, Vec<f64>), ModelError> {
     Ok(match s.part {
         Part::Tms => build_with(&s.layout, None, Source::Held, 0.0, c),
-        Part::Full => build_with(&s.layout, Some(s.vehicle.as_ref().ok_or(ModelError::NoVehicle)?), Source::DriveHeld, v0, c),
+        Part::Full => {
+            build_with(&s.layout, Some(s.vehicle.as_ref().ok_or(ModelError::NoVehicle)?), Source::DriveHeld, v0, c)
+        }
     })
 }
 
 /// The driver of a freshly built model at time `t` (the FMU's options).
-fn driver(s: &ModelSetup, model: CoupledModel, x: Vec<f64>, t: f64, vars: &Variables) -> Result<FixedDriver, ModelError> {
+fn driver(
+    s: &ModelSetup,
+    model: CoupledModel,
+    x: Vec<f64>,
+    t: f64,
+    vars: &Variables,
+) -> Result<FixedDriver, ModelError> {
     let opts = FixedOptions { step: s.step_s, with_ft: s.part == Part::Full, ..FixedOptions::default() };
     FixedDriver::new(model, x, t, opts, vars.inputs.clone()).map_err(|e| ModelError::Solver(e.to_string()))
 }
@@ -174,7 +182,7 @@ impl SlaveModel {
     /// Builds the model anew at time `t0` with the parameters set so far and the current input
     /// values (at STC_configure; the run starts at its time 0).
     pub fn rebuild(&mut self, t0: f64) -> Result<(), ModelError> {
-        let mut c = self.setup.conditions.clone();
+        let mut c = self.setup.conditions;
         c.initial_temp_c = self.param(ParamKind::InitialTemp).or(c.initial_temp_c);
         c.motor_min_flow_lpm = self.param(ParamKind::MotorMinFlow).or(c.motor_min_flow_lpm);
         c.inverter_min_flow_lpm = self.param(ParamKind::InverterMinFlow).or(c.inverter_min_flow_lpm);
@@ -305,7 +313,8 @@ impl SlaveModel {
             let v1 = kmh_to_ms(v);
             let v0 = self.setpoint_prev.unwrap_or(v1);
             let accel = if hc > 0.0 { (v1 - v0) / hc } else { 0.0 };
-            d.command = DriveCommand::Speed(CycleSegment { t0: t, t1: t + hc, v0, accel, grade0: 0.0, grade_rate: 0.0 });
+            d.command =
+                DriveCommand::Speed(CycleSegment { t0: t, t1: t + hc, v0, accel, grade0: 0.0, grade_rate: 0.0 });
             self.setpoint_prev = Some(v1);
         }
         if self.flows_changed {

@@ -322,8 +322,8 @@ pub fn decode(b: &[u8]) -> Result<Pdu<'_>, DecodeError> {
             len(24)?;
             let mut uuid = [0u8; 16];
             uuid.copy_from_slice(&b[5..21]);
-            let op_mode =
-                OpMode::from_code(b[21]).ok_or_else(|| invalid(ErrorCode::INVALID_OP_MODE, "unknown operating mode"))?;
+            let op_mode = OpMode::from_code(b[21])
+                .ok_or_else(|| invalid(ErrorCode::INVALID_OP_MODE, "unknown operating mode"))?;
             Pdu::Register { seq, receiver, state: state_at(4)?, uuid, op_mode, major: b[22], minor: b[23] }
         }
         STC_deregister | STC_prepare | STC_configure | STC_initialize | STC_send_outputs | STC_stop | STC_reset => {
@@ -417,8 +417,10 @@ pub fn decode(b: &[u8]) -> Result<Pdu<'_>, DecodeError> {
         }
         CFG_logging => {
             len(7)?;
-            let level = LogLevel::from_code(b[5]).ok_or_else(|| invalid(ErrorCode::INVALID_LOG_LEVEL, "unknown log level"))?;
-            let mode = LogMode::from_code(b[6]).ok_or_else(|| invalid(ErrorCode::INVALID_LOG_MODE, "unknown log mode"))?;
+            let level =
+                LogLevel::from_code(b[5]).ok_or_else(|| invalid(ErrorCode::INVALID_LOG_LEVEL, "unknown log level"))?;
+            let mode =
+                LogMode::from_code(b[6]).ok_or_else(|| invalid(ErrorCode::INVALID_LOG_MODE, "unknown log mode"))?;
             Pdu::Logging { seq, receiver, category: b[4], level, mode }
         }
         CFG_scope => {
@@ -445,13 +447,17 @@ pub fn decode(b: &[u8]) -> Result<Pdu<'_>, DecodeError> {
             if !n_ok {
                 return Err(bad);
             }
-            let err = |at: usize| r.u16(at).map(|c| ErrorCode::from_code(c).unwrap_or(ErrorCode::PROTOCOL_ERROR_GENERIC));
+            let err =
+                |at: usize| r.u16(at).map(|c| ErrorCode::from_code(c).unwrap_or(ErrorCode::PROTOCOL_ERROR_GENERIC));
             let (exp_seq, error, state, entries): (u16, ErrorCode, Option<State>, &[u8]) = match kind {
                 RSP_ack if b.len() == 4 => (0, ErrorCode::NONE, None, &[]),
                 RSP_nack if b.len() == 8 => (r.u16(4).unwrap_or(0), err(6).unwrap_or(ErrorCode::NONE), None, &[]),
-                RSP_state_ack if b.len() == 5 => {
-                    (0, ErrorCode::NONE, Some(State::from_code(b[4]).ok_or(DecodeError::Unreadable("unknown state"))?), &[])
-                }
+                RSP_state_ack if b.len() == 5 => (
+                    0,
+                    ErrorCode::NONE,
+                    Some(State::from_code(b[4]).ok_or(DecodeError::Unreadable("unknown state"))?),
+                    &[],
+                ),
                 RSP_error_ack if b.len() == 6 => (0, err(4).unwrap_or(ErrorCode::NONE), None, &[]),
                 RSP_log_ack => (0, ErrorCode::NONE, None, &b[4..]),
                 _ => return Err(bad),

@@ -217,7 +217,8 @@ impl Server {
             let due = self.srt.as_ref().map(|s| s.start + s.period.mul_f64(s.k as f64));
             let pacing = due.is_some()
                 && matches!(self.machine.state(), State::SYNCHRONIZING | State::SYNCHRONIZED | State::RUNNING);
-            if pacing && let Some(d) = due
+            if pacing
+                && let Some(d) = due
                 && now >= d
             {
                 self.tick(d);
@@ -630,7 +631,7 @@ impl Server {
                 Some(true) => o.scope.in_initialization(),
                 _ => o.scope.in_run(),
             };
-            if !in_scope || (initialization.is_none() && k % o.steps as u64 != 0) {
+            if !in_scope || (initialization.is_none() && !k.is_multiple_of(o.steps as u64)) {
                 continue;
             }
             let seq = self.out_seq.get(j).copied().unwrap_or(0);

@@ -25,7 +25,11 @@ fn inputs_at(k: usize, names: &[String]) -> Vec<f64> {
             "ambient_c" => 45.0,
             "fan_cmd" => 0.0,
             n if n.starts_with("pump_cmd_") => {
-                if (20..40).contains(&k) && n.ends_with("front_motor") { 0.8 } else { -1.0 }
+                if (20..40).contains(&k) && n.ends_with("front_motor") {
+                    0.8
+                } else {
+                    -1.0
+                }
             }
             _ => 0.0,
         })
@@ -65,7 +69,7 @@ fn nrt_outputs_equal_the_driver_stepped_directly_bit_for_bit() {
         initial_temp_c: Some(param("initial_temp_c")),
         motor_min_flow_lpm: Some(param("motor_min_flow_lpm")),
         inverter_min_flow_lpm: Some(param("inverter_min_flow_lpm")),
-        ..s.conditions.clone()
+        ..s.conditions
     };
     let (model, x) = build_with(&s.layout, None, Source::Held, 0.0, &cond);
     let opts = FixedOptions { step: 1e-3, ..FixedOptions::default() };
@@ -152,5 +156,9 @@ fn inputs_that_stop_put_the_pumps_at_full_command_until_they_return() {
             assert!(frac(k, p) < 0.8, "step {k}, pump {p}: {} back under flow control", rows[k][p]);
         }
     }
-    assert!((1.5..=1.61).contains(&summary.safe_state_s), "safe from t = 1.4 or 1.5 s to 3 s: {}", summary.safe_state_s);
+    assert!(
+        (1.5..=1.61).contains(&summary.safe_state_s),
+        "safe from t = 1.4 or 1.5 s to 3 s: {}",
+        summary.safe_state_s
+    );
 }

@@ -76,7 +76,12 @@ impl M {
             }),
             Box::new(|seq| Pdu::Output { seq, receiver: ID, data_id: 2, pos: 0, source_vr: 10 }),
             Box::new(|seq| Pdu::Steps { seq, receiver: ID, steps: 1, data_id: 2 }),
-            Box::new(|seq| Pdu::ScopePdu { seq, receiver: ID, data_id: 1, scope: Scope::Initialization_Run_NonRealTime }),
+            Box::new(|seq| Pdu::ScopePdu {
+                seq,
+                receiver: ID,
+                data_id: 1,
+                scope: Scope::Initialization_Run_NonRealTime,
+            }),
             Box::new(|seq| Pdu::NetworkInfo {
                 kind: PduType::CFG_source_network_information,
                 seq,
@@ -138,7 +143,10 @@ fn an_nrt_session_goes_through_every_state_and_back_to_alive() {
     m.out.clear();
     m.m.finish(Done::Synchronized, &mut m.out);
     assert_eq!(m.states(), [State::SYNCHRONIZED]);
-    assert_eq!(m.send(|seq| Pdu::Run { seq, receiver: ID, state: State::SYNCHRONIZED, start_time: 0 }), Action::Running);
+    assert_eq!(
+        m.send(|seq| Pdu::Run { seq, receiver: ID, state: State::SYNCHRONIZED, start_time: 0 }),
+        Action::Running
+    );
     assert_eq!(m.m.state(), State::RUNNING);
     for _ in 0..3 {
         let a = m.send(|seq| Pdu::DoStep { seq, receiver: ID, state: State::RUNNING, steps: 10 });

@@ -39,12 +39,23 @@ fn hostile_datagrams_are_dropped_or_refused_and_counted() {
         minor: 0,
     });
     assert!(matches!(r, Pdu::Response { kind: PduType::RSP_nack, error: ErrorCode::INVALID_UUID, .. }), "{r:?}");
-    m.ok(|seq| Pdu::Register { seq, receiver: ID, state: State::ALIVE, uuid: UUID, op_mode: OpMode::NRT, major: 1, minor: 0 });
+    m.ok(|seq| Pdu::Register {
+        seq,
+        receiver: ID,
+        state: State::ALIVE,
+        uuid: UUID,
+        op_mode: OpMode::NRT,
+        major: 1,
+        minor: 0,
+    });
     m.wait_state(State::CONFIGURATION);
     // another sender, even with the right sequence id, is not the master
     let intruder = UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut b = Vec::new();
-    encode(&Pdu::Stc { kind: PduType::STC_deregister, seq: m.seq + 1, receiver: ID, state: State::CONFIGURATION }, &mut b);
+    encode(
+        &Pdu::Stc { kind: PduType::STC_deregister, seq: m.seq + 1, receiver: ID, state: State::CONFIGURATION },
+        &mut b,
+    );
     intruder.send_to(&b, slave.addr).unwrap();
     assert!(nothing_back(&intruder));
     // a request of the wrong length: refused with INVALID_LENGTH, its sequence id used
@@ -65,7 +76,10 @@ fn hostile_datagrams_are_dropped_or_refused_and_counted() {
     m.send_inputs(&[1.0, 2.0]);
     // the master is still served: the intruder's deregister did nothing
     let r = m.request(|seq| Pdu::Basic { kind: PduType::INF_state, seq, receiver: ID });
-    assert!(matches!(r, Pdu::Response { kind: PduType::RSP_state_ack, state: Some(State::CONFIGURATION), .. }), "{r:?}");
+    assert!(
+        matches!(r, Pdu::Response { kind: PduType::RSP_state_ack, state: Some(State::CONFIGURATION), .. }),
+        "{r:?}"
+    );
     m.stc(PduType::STC_deregister, State::CONFIGURATION);
     m.wait_state(State::ALIVE);
     let s = slave.handle.join().unwrap();

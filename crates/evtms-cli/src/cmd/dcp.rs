@@ -137,8 +137,8 @@ fn serve(a: ServeArgs) -> Result<()> {
     let (model, uuid, name) = slave(&a.slave)?;
     let opts = ServeOptions { input_timeout_s: a.input_timeout_s, once: a.once };
     let bind = a.slave.bind;
-    let mut server = Server::bind(bind, model, uuid, opts)
-        .map_err(|e| UsageError(format!("--bind {bind}: cannot bind: {e}")))?;
+    let mut server =
+        Server::bind(bind, model, uuid, opts).map_err(|e| UsageError(format!("--bind {bind}: cannot bind: {e}")))?;
     let bound = server.local_addr();
     eprintln!("evtms: DCP slave {name} (uuid {}) bound to {bound} (UDP/IPv4)", uuid_text(&uuid));
     if !bound.ip().is_loopback() {

@@ -140,7 +140,10 @@ impl Master {
             payload.extend_from_slice(&v.to_le_bytes());
         }
         let mut b = Vec::new();
-        encode(&Pdu::Data { kind: PduType::DAT_input_output, seq: self.data_seq, id: DATA_IN, payload: &payload }, &mut b);
+        encode(
+            &Pdu::Data { kind: PduType::DAT_input_output, seq: self.data_seq, id: DATA_IN, payload: &payload },
+            &mut b,
+        );
         self.data_seq = self.data_seq.wrapping_add(1);
         self.raw(&b);
     }
@@ -172,7 +175,12 @@ impl Master {
         for (i, &vr) in outputs.iter().enumerate() {
             self.ok(|seq| Pdu::Output { seq, receiver: ID, data_id: DATA_OUT, pos: i as u16, source_vr: vr });
         }
-        self.ok(|seq| Pdu::ScopePdu { seq, receiver: ID, data_id: DATA_OUT, scope: Scope::Initialization_Run_NonRealTime });
+        self.ok(|seq| Pdu::ScopePdu {
+            seq,
+            receiver: ID,
+            data_id: DATA_OUT,
+            scope: Scope::Initialization_Run_NonRealTime,
+        });
         let (slave, me) = (self.slave, self.addr());
         let SocketAddr::V4(slave) = slave else { unreachable!() };
         self.ok(|seq| Pdu::NetworkInfo {
