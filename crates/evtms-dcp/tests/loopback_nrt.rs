@@ -7,7 +7,9 @@ mod common;
 use common::*;
 use evtms_core::tms::coupled::Source;
 use evtms_core::tms::integral;
-use evtms_dcp::codes::OpMode;
+use evtms_dcp::codes::{LogLevel, LogMode, OpMode, PduType};
+use evtms_dcp::log;
+use evtms_dcp::pdu::Pdu;
 use evtms_dcp::{ServeOptions, SlaveModel};
 use evtms_fmu::variables::{Causality, OutputKind, Role};
 use evtms_model::{FixedDriver, RunConditions, build_with};
@@ -129,6 +131,7 @@ fn inputs_that_stop_put_the_pumps_at_full_command_until_they_return() {
     assert_eq!(cmds.len(), max_cmd.len());
     let slave = spawn_slave(ServeOptions { once: true, input_timeout_s: 0.5 });
     let mut m = Master::new(slave.addr);
+    m.logging = Some((LogLevel::INFORMATION, LogMode::LOG_ON_REQUEST));
     m.configure(OpMode::NRT, &inputs, &cmds);
     m.run();
     let mut rows = Vec::new();
@@ -137,6 +140,15 @@ fn inputs_that_stop_put_the_pumps_at_full_command_until_they_return() {
         let send = !(10..30).contains(&k);
         rows.push(m.step(send.then(|| inputs_at(0, &names)).as_deref(), 100));
     }
+    // the log tells when the safe state came and went (INF_log, log on request)
+    let r = m.request(|seq| Pdu::InfLog { seq, receiver: ID, category: 1, max_num: 10 });
+    let Pdu::Response { kind: PduType::RSP_log_ack, entries, .. } = r else { panic!("{r:?}") };
+    assert_eq!(entries.len(), 2 * (9 + 16), "two entries of two float64 arguments: {entries:?}");
+    let (on, off) = (&entries[..25], &entries[25..]);
+    assert_eq!((on[8], off[8]), (log::SAFE_ON, log::SAFE_OFF));
+    let arg = |e: &[u8], i: usize| f64::from_le_bytes(e[9 + 8 * i..17 + 8 * i].try_into().unwrap());
+    assert!((1.4..=1.5 + 1e-9).contains(&arg(on, 0)), "safe state at t = {}", arg(on, 0));
+    assert!((arg(off, 0) - 3.0).abs() < 1e-9, "inputs back at t = 3 s: {}", arg(off, 0));
     m.end();
     let summary = slave.handle.join().expect("slave");
     assert_eq!(summary.safe_state_entries, 1);
@@ -161,4 +173,23 @@ fn inputs_that_stop_put_the_pumps_at_full_command_until_they_return() {
         "safe from t = 1.4 or 1.5 s to 3 s: {}",
         summary.safe_state_s
     );
+}
+
+#[test]
+fn a_parameter_set_before_the_run_starts_the_model_there() {
+    let probe = SlaveModel::new(setup()).expect("model");
+    let vr = |name: &str| probe.vars.list.iter().find(|v| v.name == name).map(|v| v.vr as u64).unwrap();
+    let outputs = [vr("motor_body_max_c"), vr("radiator_fluid_c")];
+    let slave = spawn_slave(ServeOptions { once: true, ..ServeOptions::default() });
+    let mut m = Master::new(slave.addr);
+    m.parameters = vec![(vr("initial_temp_c"), 30.0)];
+    m.configure(OpMode::NRT, &[], &outputs);
+    m.run();
+    let row = m.step(None, 10);
+    m.end();
+    slave.handle.join().expect("slave");
+    // 10 ms after a start at 30 °C (the ambient is 45 °C): still at 30 °C
+    for (i, t) in row.iter().enumerate() {
+        assert!((t - 30.0).abs() < 0.01, "output {i}: {t} °C");
+    }
 }

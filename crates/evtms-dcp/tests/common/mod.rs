@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use evtms_dcp::codes::{DataType, OpMode, PduType, Scope, State};
+use evtms_dcp::codes::{DataType, LogLevel, LogMode, OpMode, PduType, Scope, State};
 use evtms_dcp::pdu::{Pdu, decode, encode};
 use evtms_dcp::{ModelSetup, ServeOptions, Server, SlaveModel, Summary};
 use evtms_fmu::Part;
@@ -53,13 +53,25 @@ pub struct Master {
     pub seq: u16,
     pub data_seq: u16,
     pub inbox: Inbox,
+    /// logging to configure (category 1)
+    pub logging: Option<(LogLevel, LogMode)>,
+    /// parameters to set before the run (value reference, value)
+    pub parameters: Vec<(u64, f64)>,
 }
 
 impl Master {
     pub fn new(slave: SocketAddrV4) -> Self {
         let sock = UdpSocket::bind("127.0.0.1:0").expect("bind");
         sock.set_read_timeout(Some(Duration::from_secs(20))).expect("timeout");
-        Self { sock, slave: SocketAddr::V4(slave), seq: 0, data_seq: 0, inbox: Inbox::default() }
+        Self {
+            sock,
+            slave: SocketAddr::V4(slave),
+            seq: 0,
+            data_seq: 0,
+            inbox: Inbox::default(),
+            logging: None,
+            parameters: Vec::new(),
+        }
     }
 
     pub fn addr(&self) -> SocketAddrV4 {
@@ -199,6 +211,13 @@ impl Master {
             port: me.port(),
             ip: *me.ip(),
         });
+        if let Some((level, mode)) = self.logging {
+            self.ok(|seq| Pdu::Logging { seq, receiver: ID, category: 1, level, mode });
+        }
+        for (vr, v) in self.parameters.clone() {
+            let value: &'static [u8] = Box::leak(v.to_le_bytes().to_vec().into_boxed_slice());
+            self.ok(|seq| Pdu::Parameter { seq, receiver: ID, vr, source_type: DataType::float64, value });
+        }
         self.stc(PduType::STC_prepare, State::CONFIGURATION);
         self.wait_state(State::PREPARED);
         self.stc(PduType::STC_configure, State::PREPARED);
