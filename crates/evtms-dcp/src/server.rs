@@ -243,7 +243,10 @@ impl Server {
                     self.handle(n, from);
                     Ok(())
                 }
-                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => Ok(()),
+                // a timeout, or a signal (the loop then asks `stop`)
+                Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted) => {
+                    Ok(())
+                }
                 // an ICMP port-unreachable of an earlier send, reported on this socket
                 Err(e) if e.kind() == ErrorKind::ConnectionRefused => Ok(()),
                 Err(e) => Err(e),
@@ -271,7 +274,7 @@ impl Server {
                         any = true;
                         self.handle(n, from);
                     }
-                    Err(e) if e.kind() == ErrorKind::WouldBlock => break,
+                    Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::Interrupted) => break,
                     Err(e) if e.kind() == ErrorKind::ConnectionRefused => continue,
                     Err(e) => return Err(e),
                 }

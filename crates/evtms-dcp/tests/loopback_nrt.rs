@@ -193,3 +193,29 @@ fn a_parameter_set_before_the_run_starts_the_model_there() {
         assert!((t - 30.0).abs() < 0.01, "output {i}: {t} °C");
     }
 }
+
+#[test]
+fn part_full_follows_the_speed_set_point() {
+    let probe = SlaveModel::new(setup_full()).expect("model");
+    let vr = |name: &str, c: Causality| {
+        probe.vars.list.iter().find(|v| v.name == name && v.causality == c).map(|v| v.vr as u64).unwrap()
+    };
+    let inputs = [vr("speed_setpoint_kmh", Causality::Input)];
+    let outputs = [vr("speed_kmh", Causality::Output), vr("pump_energy_kj", Causality::Output)];
+    let slave = spawn_slave_of(setup_full(), ServeOptions { once: true, ..ServeOptions::default() });
+    let mut m = Master::new(slave.addr);
+    m.configure(OpMode::NRT, &inputs, &outputs);
+    m.run();
+    // a ramp from standstill to 36 km/h over 10 s, then held for 5 s: 0.2 s steps
+    let mut rows = Vec::new();
+    for k in 0..75 {
+        let v = (k as f64 * 0.2 * 3.6).min(36.0);
+        rows.push(m.step(Some(&[v]), 200));
+    }
+    m.end();
+    slave.handle.join().expect("slave");
+    let last = rows.last().unwrap();
+    assert!((last[0] - 36.0).abs() < 1.0, "the driver holds the set point: {} km/h", last[0]);
+    assert!(rows[25][0] > 10.0 && rows[25][0] < 25.0, "half-way up the ramp at 5 s: {} km/h", rows[25][0]);
+    assert!(last[1] > rows[10][1] && rows[10][1] > 0.0, "the pumps use energy");
+}

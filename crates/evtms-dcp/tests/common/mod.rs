@@ -23,6 +23,11 @@ pub fn setup() -> ModelSetup {
     ModelSetup { layout, vehicle: None, part: Part::Tms, conditions: Default::default(), step_s: 1e-3 }
 }
 
+pub fn setup_full() -> ModelSetup {
+    let vehicle = evtms_io::vehicle::load_vehicle(None).expect("built-in vehicle");
+    ModelSetup { part: Part::Full, vehicle: Some(vehicle), ..setup() }
+}
+
 /// A slave served in a thread until the first master deregisters (or `stop`).
 pub struct Slave {
     pub addr: SocketAddrV4,
@@ -31,7 +36,11 @@ pub struct Slave {
 }
 
 pub fn spawn_slave(opts: ServeOptions) -> Slave {
-    let model = SlaveModel::new(setup()).expect("model");
+    spawn_slave_of(setup(), opts)
+}
+
+pub fn spawn_slave_of(setup: ModelSetup, opts: ServeOptions) -> Slave {
+    let model = SlaveModel::new(setup).expect("model");
     let mut server = Server::bind(SocketAddrV4::new(Ipv4Addr::LOCALHOST, 0), model, UUID, opts).expect("bind");
     let addr = server.local_addr();
     let stop = Arc::new(AtomicBool::new(false));
