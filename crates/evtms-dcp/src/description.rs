@@ -92,7 +92,7 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
         writeln!(w, r#"    <NonRealTime defaultSteps="1" fixedSteps="false" minSteps="1" maxSteps="{max_steps}"/>"#);
     let _ = writeln!(w, "  </OpMode>");
     let mut units: Vec<&str> = Vec::new();
-    for v in &model.vars.list {
+    for v in model.vars.list.iter().filter(|v| model.exposed(v.vr)) {
         let u = if v.causality == Causality::Output { output_unit(&v.name) } else { v.unit };
         if !u.is_empty() && !units.contains(&u) {
             units.push(u);
@@ -123,7 +123,7 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
         r#"  <CapabilityFlags canAcceptConfigPdus="true" canHandleReset="true" canHandleVariableSteps="true" canMonitorHeartbeat="false" canProvideLogOnRequest="true" canProvideLogOnNotification="true"/>"#
     );
     let _ = writeln!(w, "  <Variables>");
-    for v in &model.vars.list {
+    for v in model.vars.list.iter().filter(|v| model.exposed(v.vr)) {
         let (tag, variability) = match v.causality {
             Causality::Independent => continue,
             Causality::Input => ("Input", "continuous"),

@@ -117,6 +117,8 @@ pub struct SlaveModel {
     flows_changed: bool,
     safe: bool,
     t: f64,
+    /// the value references a master may configure (`None`: every one)
+    exposed: Option<std::collections::BTreeSet<u32>>,
 }
 
 impl SlaveModel {
@@ -145,7 +147,32 @@ impl SlaveModel {
             flows_changed: false,
             safe: false,
             t: 0.0,
+            exposed: None,
         })
+    }
+
+    /// Offers the master only the inputs and outputs named (and every parameter), as a
+    /// signals file lists them; an unknown name is an error naming it.
+    pub fn restrict(&mut self, inputs: &[String], outputs: &[String]) -> Result<(), String> {
+        let mut set = std::collections::BTreeSet::new();
+        for (names, c, what) in [(inputs, Causality::Input, "input"), (outputs, Causality::Output, "output")] {
+            for n in names {
+                let Some(v) = self.vars.list.iter().find(|v| &v.name == n && v.causality == c) else {
+                    let known: Vec<&str> =
+                        self.vars.list.iter().filter(|v| v.causality == c).map(|v| v.name.as_str()).collect();
+                    return Err(format!("`{n}` is no {what} of this model (its {what}s: {})", known.join(", ")));
+                };
+                set.insert(v.vr);
+            }
+        }
+        set.extend(self.vars.list.iter().filter(|v| v.causality == Causality::Parameter).map(|v| v.vr));
+        self.exposed = Some(set);
+        Ok(())
+    }
+
+    /// Whether the master may configure a variable (and the description lists it).
+    pub fn exposed(&self, vr: u32) -> bool {
+        self.exposed.as_ref().is_none_or(|s| s.contains(&vr))
     }
 
     /// Every variable the master may configure: value reference → role (time, vr 0, is not one).
@@ -153,6 +180,7 @@ impl SlaveModel {
         self.vars
             .list
             .iter()
+            .filter(|v| self.exposed(v.vr))
             .filter_map(|v| {
                 let r = match v.causality {
                     Causality::Input => Role::Input,

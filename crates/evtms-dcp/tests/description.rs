@@ -95,3 +95,26 @@ fn the_uuid_identifies_the_slave() {
     assert_eq!(&t[14..15], "4", "version 4 form");
     assert!(matches!(&t[19..20], "8" | "9" | "a" | "b"), "variant bits");
 }
+
+#[test]
+fn a_signals_list_offers_only_its_variables() {
+    let mut model = SlaveModel::new(common::setup()).expect("model");
+    model.restrict(&["speed_kmh".into()], &["motor_FL_body_c".into()]).expect("known names");
+    let info = DescriptionInfo {
+        name: "s",
+        uuid: uuid_of(&["s"]),
+        control: SocketAddrV4::new(Ipv4Addr::LOCALHOST, 8110),
+        description: "",
+    };
+    let x = write_description(&model, &info);
+    well_formed(&x);
+    let n_params = model.vars.list.iter().filter(|v| v.causality == Causality::Parameter).count();
+    assert_eq!(x.matches("<Variable ").count(), 2 + n_params);
+    assert!(x.contains(r#"name="speed_kmh""#) && x.contains(r#"name="motor_FL_body_c""#));
+    assert!(!x.contains(r#"name="motor_FR_body_c""#));
+    // what is not offered cannot be configured
+    let roles = model.roles();
+    assert_eq!(roles.len(), 2 + n_params);
+    let e = model.restrict(&["speed_kmh".into()], &["speed".into()]).unwrap_err();
+    assert!(e.contains("`speed` is no output"), "{e}");
+}

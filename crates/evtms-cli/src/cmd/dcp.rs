@@ -47,6 +47,10 @@ struct SlaveArgs {
     /// Largest internal integration step [ms] (a communication step is split into equal steps)
     #[arg(long, default_value_t = 1.0, value_name = "MS", allow_hyphen_values = true)]
     step_ms: f64,
+    /// Signals file (TOML, as `evtms rt` takes): offer the master only its `inputs` and
+    /// `outputs` (and every parameter); its `[link] timeout_ms` is the safe-state timeout
+    #[arg(long, value_name = "FILE")]
+    signals: Option<PathBuf>,
     #[command(flatten)]
     conditions: ConditionArgs,
 }
@@ -56,9 +60,10 @@ struct ServeArgs {
     #[command(flatten)]
     slave: SlaveArgs,
     /// Time without input data after which the safe state applies (every pump at its full
-    /// command) [s]: wall time in SRT, simulated time in NRT
-    #[arg(long, default_value_t = evtms_dcp::server::INPUT_TIMEOUT_S, value_name = "S", allow_hyphen_values = true)]
-    input_timeout_s: f64,
+    /// command) [s]: wall time in SRT, simulated time in NRT (default 0.5, or the signals
+    /// file's timeout_ms)
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    input_timeout_s: Option<f64>,
     /// End after the first master deregisters (default: serve masters until SIGINT/SIGTERM)
     #[arg(long)]
     once: bool,
@@ -83,8 +88,8 @@ pub fn run(a: Args) -> Result<()> {
     }
 }
 
-/// The model, its UUID and its name.
-fn slave(a: &SlaveArgs) -> Result<(SlaveModel, [u8; 16], String)> {
+/// The model, its UUID, its name and the signals file's timeout \[s\].
+fn slave(a: &SlaveArgs) -> Result<(SlaveModel, [u8; 16], String, Option<f64>)> {
     if !(a.step_ms.is_finite() && (0.1..=100.0).contains(&a.step_ms)) {
         return Err(UsageError(format!("--step-ms {}: must lie in 0.1…100 ms", a.step_ms)).into());
     }
@@ -99,17 +104,32 @@ fn slave(a: &SlaveArgs) -> Result<(SlaveModel, [u8; 16], String)> {
         Part::Full => Some(load_vehicle(a.conditions.vehicle.as_deref())?),
     };
     let setup = ModelSetup { layout: loaded.layout, vehicle, part, conditions: cond, step_s: a.step_ms * 1e-3 };
-    let model = SlaveModel::new(setup)?;
-    // the same slave gets the same UUID: layout, part, conditions, step and evtms version
+    let mut model = SlaveModel::new(setup)?;
+    let mut signals_text = String::new();
+    let mut timeout = None;
+    if let Some(path) = &a.signals {
+        let s = evtms_rt::signals_file::load_signals(path).map_err(|e| UsageError(e.to_string()))?;
+        if s.link.key.is_some() {
+            return Err(UsageError(format!(
+                "{}: key_file: DCP has no authentication, a key cannot apply (run the rig inside a VPN: docs/dcp.md)",
+                path.display()
+            ))
+            .into());
+        }
+        model.restrict(&s.inputs, &s.outputs).map_err(|e| UsageError(format!("{}: {e}", path.display())))?;
+        signals_text = format!("{:?} {:?}", s.inputs, s.outputs);
+        timeout = Some(s.link.timeout);
+    }
+    // the same slave gets the same UUID: layout, part, conditions, step, signals, evtms version
     let cond_text = a.conditions.to_args().join(" ");
     let step = a.step_ms.to_string();
-    let uuid = uuid_of(&[&loaded.text, part.name(), &cond_text, &step, env!("CARGO_PKG_VERSION")]);
+    let uuid = uuid_of(&[&loaded.text, part.name(), &cond_text, &step, &signals_text, env!("CARGO_PKG_VERSION")]);
     let name = format!("evtms_{}_{}", a.layout.replace(|c: char| !c.is_ascii_alphanumeric(), "_"), part.name());
-    Ok((model, uuid, name))
+    Ok((model, uuid, name, timeout))
 }
 
 fn describe(a: DescribeArgs) -> Result<()> {
-    let (model, uuid, name) = slave(&a.slave)?;
+    let (model, uuid, name, _) = slave(&a.slave)?;
     let text = write_description(
         &model,
         &DescriptionInfo {
@@ -131,11 +151,18 @@ fn describe(a: DescribeArgs) -> Result<()> {
 }
 
 fn serve(a: ServeArgs) -> Result<()> {
-    if !(a.input_timeout_s.is_finite() && a.input_timeout_s > 0.0 && a.input_timeout_s <= 3600.0) {
-        return Err(UsageError(format!("--input-timeout-s {}: must lie in (0, 3600] s", a.input_timeout_s)).into());
+    if let Some(t) = a.input_timeout_s
+        && !(t.is_finite() && t > 0.0 && t <= 3600.0)
+    {
+        return Err(UsageError(format!("--input-timeout-s {t}: must lie in (0, 3600] s")).into());
     }
-    let (model, uuid, name) = slave(&a.slave)?;
-    let opts = ServeOptions { input_timeout_s: a.input_timeout_s, once: a.once };
+    let (model, uuid, name, timeout) = slave(&a.slave)?;
+    let input_timeout_s = match (timeout, a.input_timeout_s) {
+        (Some(t), None) => t,
+        (_, Some(t)) => t,
+        (None, None) => evtms_dcp::server::INPUT_TIMEOUT_S,
+    };
+    let opts = ServeOptions { input_timeout_s, once: a.once };
     let bind = a.slave.bind;
     let mut server =
         Server::bind(bind, model, uuid, opts).map_err(|e| UsageError(format!("--bind {bind}: cannot bind: {e}")))?;
