@@ -54,15 +54,17 @@ evtms="$target/release/evtms"
 
 t0=$(date +%s)
 echo "== dcp_check: DCPLib from $dcplib (in $tmp)"
+# DCPLib is header-only: configuring and installing it is enough (building its target `all`
+# would compile DCPLib's own test program, not needed here); our master compiles its code
 cmake -S "$dcplib" -B "$tmp/dcplib-build" -DCMAKE_BUILD_TYPE=Release -DCMAKE_INSTALL_PREFIX="$tmp/dcplib" >"$tmp/dcplib.log" 2>&1 \
-    && cmake --build "$tmp/dcplib-build" --target install -j2 >>"$tmp/dcplib.log" 2>&1 \
+    && cmake --install "$tmp/dcplib-build" >>"$tmp/dcplib.log" 2>&1 \
     || { tail -20 "$tmp/dcplib.log" >&2; echo "dcp_check: DCPLib did not build (log above)" >&2; exit 1; }
 echo "== dcp_check: our master on DCPLib's master API (tools/dcp/master)"
 cmake -S tools/dcp/master -B "$tmp/master-build" -DCMAKE_PREFIX_PATH="$tmp/dcplib" -DDCPLIB_SOURCE_DIR="$dcplib" >"$tmp/master.log" 2>&1 \
     && cmake --build "$tmp/master-build" -j2 >>"$tmp/master.log" 2>&1 \
     || { tail -20 "$tmp/master.log" >&2; echo "dcp_check: the master did not build (log above)" >&2; exit 1; }
 master="$tmp/master-build/evtms_dcp_master"
-echo "   built in $(( $(date +%s) - t0 )) s"
+echo "   DCPLib and the master ready in $(( $(date +%s) - t0 )) s"
 
 free_port() { python3 -c 'import socket; s=socket.socket(socket.AF_INET, socket.SOCK_DGRAM); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
 sport=$(free_port)
@@ -102,6 +104,7 @@ wait_slave() {
     exit 1
 }
 
+t1=$(date +%s)
 echo "== dcp_check: NRT, 600 s in communication steps of 0.1 s (STC_do_step)"
 start_slave "$work/nrt_slave.json"
 "$master" --mode nrt --dcpx "$work/slave.dcpx" --inputs "$work/inputs_600s.csv" --out "$work/nrt_outputs.csv" \
@@ -110,6 +113,7 @@ wait_slave
 python3 tools/dcp/compare.py "$work/nrt_outputs.csv" "$work/reference/timeseries.csv" "$work/reference/summary.json" \
     --max-temp-k 0.05 --max-energy-pct 0.1 | tee "$work/nrt_compare.json" || nrt_failed=1
 
+echo "   NRT run and comparison in $(( $(date +%s) - t1 )) s"
 echo "== dcp_check: SRT, 10 s at 1 ms (the slave paces itself from the start time)"
 start_slave "$work/srt_slave.json"
 "$master" --mode srt --dcpx "$work/slave.dcpx" --inputs "$work/inputs_600s.csv" \
@@ -143,4 +147,4 @@ ok = cmp_["ok"] and srt_m["ok"] and s.get("steps", 0) > 0 and j("nrt_master.json
 sys.exit(0 if ok else 1)
 PY
 [ -z "${nrt_failed:-}" ] || { echo "dcp_check: the NRT run differs from evtms run --inputs beyond the limits" >&2; exit 1; }
-echo "dcp_check: results in $work"
+echo "dcp_check: results in $work ($(( $(date +%s) - t0 )) s after the cargo build)"
