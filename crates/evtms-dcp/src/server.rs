@@ -224,7 +224,12 @@ impl Server {
                 self.tick(d);
                 continue;
             }
-            if pacing {
+            if let (true, Some(d)) = (pacing, due)
+                && d.saturating_duration_since(now) > Duration::from_millis(3)
+            {
+                // a start time ahead: wait blocking until 2 ms before it, then spin
+                self.poll_blocking((d - now - Duration::from_millis(2)).min(Duration::from_millis(50)))?;
+            } else if pacing {
                 // spin: poll every socket without blocking until the step is due
                 self.poll_nonblocking()?;
             } else {

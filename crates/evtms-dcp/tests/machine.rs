@@ -1,7 +1,7 @@
 //! The slave state machine without a socket: every transition of a session, and the
 //! refusals with their standard error codes.
 
-use evtms_dcp::codes::{DataType, ErrorCode, OpMode, PduType, Scope, State};
+use evtms_dcp::codes::{DataType, ErrorCode, LogLevel, LogMode, OpMode, PduType, Scope, State};
 use evtms_dcp::machine::{Action, DataVerdict, Done, Machine, Reply, Role, SlaveInfo};
 use evtms_dcp::pdu::{Pdu, decode};
 use std::collections::BTreeMap;
@@ -228,6 +228,11 @@ fn configuration_is_checked_per_pdu_and_at_prepare() {
         (Pdu::TimeRes { seq: 0, receiver: ID, numerator: 1, denominator: 0 }, ErrorCode::INVALID_TIME_RESOLUTION),
         (Pdu::TimeRes { seq: 0, receiver: ID, numerator: 10, denominator: 1 }, ErrorCode::INVALID_TIME_RESOLUTION),
         (Pdu::Steps { seq: 0, receiver: ID, steps: 0, data_id: 2 }, ErrorCode::INVALID_STEPS),
+        (
+            Pdu::Logging { seq: 0, receiver: ID, category: 9, level: LogLevel::DEBUG, mode: LogMode::LOG_ON_REQUEST },
+            ErrorCode::INVALID_LOG_CATEGORY,
+        ),
+        (Pdu::InfLog { seq: 0, receiver: ID, category: 9, max_num: 1 }, ErrorCode::INVALID_LOG_CATEGORY),
         (
             Pdu::Tunable { seq: 0, receiver: ID, param_id: 1, pos: 0, vr: 20, source_type: DataType::float64 },
             ErrorCode::INVALID_VALUE_REFERENCE,
