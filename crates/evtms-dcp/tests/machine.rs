@@ -330,3 +330,55 @@ fn do_step_refuses_zero_and_too_many_steps() {
     }
     assert_eq!(m.m.state(), State::RUNNING);
 }
+
+mod arbitrary {
+    use super::*;
+    use evtms_dcp::pdu::DecodeError;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2_000, ..ProptestConfig::default() })]
+
+        /// Any sequence of datagrams, after a registration, leaves the machine in a state and
+        /// never panics; every request gets at most one answer.
+        #[test]
+        fn any_datagrams_never_panic_the_machine(dgrams in proptest::collection::vec(
+            (prop::sample::select(vec![0x01u8, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07, 0x08, 0x09, 0x0A, 0x20, 0x21,
+                0x22, 0x23, 0x24, 0x25, 0x26, 0x27, 0x28, 0x29, 0x2A, 0x2B, 0x80, 0x81, 0x82, 0xF0, 0xF1]),
+             proptest::collection::vec(any::<u8>(), 0..24)), 1..60)) {
+            let mut m = M::new();
+            m.register(OpMode::NRT);
+            let mut seq = m.seq;
+            for (t, rest) in dgrams {
+                seq = seq.wrapping_add(1);
+                let mut b = vec![t];
+                b.extend(rest);
+                if b.len() >= 4 && t != 0xF0 && t != 0xF1 {
+                    // mostly the right sequence id and receiver, so that the checks behind them run
+                    b[1..3].copy_from_slice(&seq.to_le_bytes());
+                    b[3] = ID;
+                }
+                let mut out = Vec::new();
+                match decode(&b) {
+                    Ok(Pdu::Data { kind, id, seq, payload }) => {
+                        let _ = m.m.on_data(kind, id, seq, payload.len());
+                    }
+                    Ok(p) => {
+                        let _ = m.m.on_request(&p, 0, &mut out);
+                        // the server would carry the action out; here every one succeeds at once
+                        for d in [Done::Configured(true), Done::Initialized(true), Done::Synchronized,
+                                  Done::Computed(true), Done::Sent] {
+                            m.m.finish(d, &mut out);
+                        }
+                    }
+                    Err(e @ DecodeError::Invalid { .. }) => {
+                        let _ = m.m.on_invalid(&e, &mut out);
+                    }
+                    Err(_) => {}
+                }
+                let answers = out.iter().filter(|r| !matches!(r, Reply::StateChanged(_))).count();
+                prop_assert!(answers <= 1, "{out:?}");
+            }
+        }
+    }
+}
