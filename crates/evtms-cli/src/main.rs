@@ -83,9 +83,11 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let cli = Cli::parse();
-    // `evtms rt` and `sil` stop gracefully on SIGINT/SIGTERM by themselves; every other
+    // `evtms rt`, `sil` and `dcp serve` stop gracefully on SIGINT/SIGTERM by themselves; every other
     // command removes what it was writing (see `interrupt`)
-    if !matches!(cli.command, Command::Rt(_) | Command::Sil(_) | Command::SilNode(_) | Command::Dcp(_)) {
+    if !matches!(cli.command, Command::Rt(_) | Command::Sil(_) | Command::SilNode(_))
+        && !matches!(&cli.command, Command::Dcp(a) if a.serves())
+    {
         interrupt::install();
     }
     stdout_panics_are_errors();

@@ -81,6 +81,13 @@ struct DescribeArgs {
     output: PathBuf,
 }
 
+impl Args {
+    /// Whether this is `serve`, which stops gracefully on SIGINT/SIGTERM by itself.
+    pub fn serves(&self) -> bool {
+        matches!(self.command, DcpCommand::Serve(_))
+    }
+}
+
 pub fn run(a: Args) -> Result<()> {
     match a.command {
         DcpCommand::Serve(s) => serve(s),
