@@ -4,7 +4,7 @@
 //! transport with the control address, the log categories and templates.
 
 use crate::log::TEMPLATES;
-use crate::model::{SlaveModel, output_unit};
+use crate::model::SlaveModel;
 use evtms_fmu::variables::{Causality, Variability};
 use std::fmt::Write;
 use std::net::SocketAddrV4;
@@ -93,7 +93,7 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
     let _ = writeln!(w, "  </OpMode>");
     let mut units: Vec<&str> = Vec::new();
     for v in model.vars.list.iter().filter(|v| model.exposed(v.vr)) {
-        let u = if v.causality == Causality::Output { output_unit(&v.name) } else { v.unit };
+        let u = v.unit;
         if !u.is_empty() && !units.contains(&u) {
             units.push(u);
         }
@@ -139,7 +139,7 @@ pub fn write_description(model: &SlaveModel, info: &DescriptionInfo<'_>) -> Stri
             v.vr,
             esc(&v.description)
         );
-        let unit = if v.causality == Causality::Output { output_unit(&v.name) } else { v.unit };
+        let unit = v.unit;
         let mut attrs = format!(r#"unit="{}""#, esc(unit));
         if let crate::model::VarRole::Input(i, _) = v.role {
             let s = &model.vars.inputs[i];

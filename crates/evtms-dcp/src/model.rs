@@ -1,5 +1,5 @@
 //! The model behind the slave: the one fixed-step driver (`evtms_model::FixedDriver`) built
-//! as the FMU builds it (`evtms_model::build_with`, the FMU's variable list
+//! as the FMU builds it (an `evtms_model::Scenario`, the FMU's variable list
 //! `evtms_fmu::variables::Variables`, so value references are the FMU's), set and read by value
 //! reference, advanced by communication steps split into equal internal steps, with the safe
 //! state of `evtms rt` (every pump at its full command) while inputs have stopped.
@@ -10,13 +10,13 @@ use evtms_core::powertrain::DriveCommand;
 use evtms_core::schema::{InputKind, InputRejected};
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_core::tms::integral;
-use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
+use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s};
 /// The role of a variable in the FMU's list.
 pub use evtms_fmu::variables::Role as VarRole;
 use evtms_fmu::variables::{Causality, OutputKind, ParamKind, Starts, Variability, Variables};
 use evtms_fmu::{MAX_INTERNAL_STEPS, Part};
 use evtms_io::vehicle::VehicleConfig;
-use evtms_model::{FixedDriver, RunConditions, StepStatus, build_with, layout_with};
+use evtms_model::{ConditionError, FixedDriver, RunConditions, Scenario, ScenarioError, StepStatus, layout_with};
 use evtms_solve::FixedOptions;
 
 use crate::machine::Role;
@@ -30,6 +30,9 @@ pub enum ModelError {
     /// the part needs a vehicle
     #[error("part `full` needs a vehicle")]
     NoVehicle,
+    /// a run condition out of its range
+    #[error(transparent)]
+    Condition(#[from] ConditionError),
     /// no variable of that value reference can be set
     #[error("value reference {0} is not an input or parameter")]
     NotSettable(u64),
@@ -48,11 +51,6 @@ pub enum ModelError {
     },
 }
 
-/// The unit of an output name (one place to switch to the schema's typed output specs).
-pub fn output_unit(name: &str) -> &'static str {
-    evtms_fmu::variables::unit_of(name)
-}
-
 /// What the slave model is built from.
 #[derive(Debug, Clone)]
 pub struct ModelSetup {
@@ -68,27 +66,17 @@ pub struct ModelSetup {
     pub step_s: f64,
 }
 
-/// The start values of the variables from the conditions and the layout (as the FMU takes
-/// them from its embedded conditions).
-fn starts(s: &ModelSetup) -> Starts {
-    let c = &s.conditions;
-    let l = &s.layout;
-    Starts {
-        ambient_c: c.ambient_c,
-        initial_temp_c: c.initial_temp_c.unwrap_or(c.ambient_c),
-        motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("motor"))),
-        inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("inverter"))),
-        fan: c.fan,
-    }
-}
-
 fn build(s: &ModelSetup, c: &RunConditions, v0: f64) -> Result<(CoupledModel, Vec<f64>), ModelError> {
-    Ok(match s.part {
-        Part::Tms => build_with(&s.layout, None, Source::Held, 0.0, c),
-        Part::Full => {
-            build_with(&s.layout, Some(s.vehicle.as_ref().ok_or(ModelError::NoVehicle)?), Source::DriveHeld, v0, c)
-        }
-    })
+    let (source, vehicle) = match s.part {
+        Part::Tms => (Source::Held, None),
+        Part::Full => (Source::DriveHeld, Some(s.vehicle.clone().ok_or(ModelError::NoVehicle)?)),
+    };
+    let scenario = Scenario::new(s.layout.clone(), vehicle, source, "dcp", *c).map_err(|e| match e {
+        ScenarioError::Condition(e) => ModelError::Condition(e),
+        ScenarioError::NoVehicle => ModelError::NoVehicle,
+        other => ModelError::Solver(other.to_string()),
+    })?;
+    Ok(scenario.with_start_speed(v0).build())
 }
 
 /// The driver of a freshly built model at time `t` (the FMU's options).
@@ -125,7 +113,12 @@ impl SlaveModel {
     /// The model of `setup` at its start values, time 0.
     pub fn new(setup: ModelSetup) -> Result<Self, ModelError> {
         let (model, x) = build(&setup, &setup.conditions, 0.0)?;
-        let vars = Variables::new(&model, setup.part, evtms_fmu::config::DriveInput::Speed, &starts(&setup));
+        let vars = Variables::new(
+            &model,
+            setup.part,
+            evtms_fmu::config::DriveInput::Speed,
+            &Starts::of(&setup.conditions, &setup.layout),
+        );
         let driver = driver(&setup, model, x, 0.0, &vars)?;
         let mut params = Vec::new();
         let mut param_kinds = Vec::new();

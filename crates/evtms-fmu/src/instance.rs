@@ -9,7 +9,7 @@ use evtms_core::powertrain::DriveCommand;
 use evtms_core::schema::InputKind;
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_core::tms::integral;
-use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s, m3s_to_lpm};
+use evtms_core::units::{c_to_k, kmh_to_ms, lpm_to_m3s};
 use evtms_model::{FixedDriver, RunConditions, Scenario, ScenarioError, layout_with};
 use evtms_solve::FixedOptions;
 
@@ -55,15 +55,7 @@ pub struct Instance {
 }
 
 fn starts(setup: &Setup) -> Starts {
-    let c = &setup.config.conditions;
-    let l = &setup.layout;
-    Starts {
-        ambient_c: c.ambient_c,
-        initial_temp_c: c.initial_temp_c.unwrap_or(c.ambient_c),
-        motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("motor"))),
-        inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(l.group_min_flow("inverter"))),
-        fan: c.fan,
-    }
+    Starts::of(&setup.config.conditions.to_run(), &setup.layout)
 }
 
 impl Instance {

@@ -148,6 +148,21 @@ pub struct Starts {
     pub fan: f64,
 }
 
+impl Starts {
+    /// The start values of run conditions `c` on `layout` (the minimum flows, where the
+    /// conditions leave them open, the layout's own).
+    pub fn of(c: &evtms_model::RunConditions, layout: &evtms_core::circuit::Layout) -> Self {
+        use evtms_core::units::m3s_to_lpm;
+        Self {
+            ambient_c: c.ambient_c,
+            initial_temp_c: c.initial_temp_c.unwrap_or(c.ambient_c),
+            motor_min_flow_lpm: c.motor_min_flow_lpm.unwrap_or(m3s_to_lpm(layout.group_min_flow("motor"))),
+            inverter_min_flow_lpm: c.inverter_min_flow_lpm.unwrap_or(m3s_to_lpm(layout.group_min_flow("inverter"))),
+            fan: c.fan,
+        }
+    }
+}
+
 /// A description of a model output column from its name.
 pub fn describe(name: &str) -> String {
     let s = |t: &str| t.to_string();
