@@ -15,7 +15,7 @@ use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{FITTED_PARAMS, Fitted, FittedElement};
 use super::{
-    BuildContext, Component, ComponentType, Entries, HeatSource, Local, LocalPattern, ParamError, PartFlows,
+    BuildContext, Component, ComponentType, Entries, HeatSource, Local, LocalPattern, ParamError, Part, PartFlows,
     PartObservation, ThermalPart, ThermalView,
 };
 use crate::thermal::models::ColdPlate;
@@ -171,7 +171,7 @@ impl ThermalPart for ColdPlatePart {
         p.add(b, Local::Inputs);
         p.air_out.push(b);
     }
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
         let tb = v.own[0];
         let q_fb = self.ua(v) * (v.fluid - tb);
@@ -202,5 +202,8 @@ impl ThermalPart for ColdPlatePart {
     }
     fn clone_box(&self) -> Box<dyn ThermalPart> {
         Box::new(self.clone())
+    }
+    fn to_part(&self) -> Part {
+        Part::ColdPlate(self.clone())
     }
 }

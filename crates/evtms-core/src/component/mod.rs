@@ -18,12 +18,14 @@ pub mod hose;
 pub mod inverter;
 pub mod motor;
 pub mod params;
+pub mod part;
 pub mod pump;
 pub mod radiator;
 pub mod registry;
 pub mod three_mass;
 
 pub use params::{Default as ParamDefault, ParamError, ParamKind, ParamSet, ParamSpec, ParamValue, Unit};
+pub use part::Part;
 pub use registry::{Registry, builtin_registry};
 
 use crate::fluid::Coolant;
@@ -238,6 +240,8 @@ pub struct ThermalView<'a> {
     pub viscosity: &'a Table1,
     /// the model inputs of the step
     pub inputs: &'a TmsInputs,
+    /// density of air at the ambient temperature \[kg/m³\]
+    pub air_density: f64,
     /// heat capacity of air at the ambient temperature \[J/(kg·K)\]
     pub air_cp: f64,
     /// heat capacity per volume of the air masses \[J/(m³·K)\]
@@ -310,6 +314,12 @@ pub trait ThermalPart: Send + Sync + std::fmt::Debug {
     fn conductances(&self, v: &ThermalView) -> (f64, f64);
     /// A copy.
     fn clone_box(&self) -> Box<dyn ThermalPart>;
+    /// A copy as a model holds it: behind the interface by default; the built-in parts
+    /// override this to be held by value ([`Part`]), which spares the right-hand side a
+    /// virtual call per component.
+    fn to_part(&self) -> Part {
+        Part::Other(self.clone_box())
+    }
 }
 
 impl Clone for Box<dyn ThermalPart> {

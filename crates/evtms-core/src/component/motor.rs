@@ -9,8 +9,7 @@ use super::three_mass::{
     Exchange, FITTED_PARAMS, Fitted, FittedElement, THREE_MASS_PARAMS, ThreeMassData, ThreeMassPart, surface_ua,
     wheel_of,
 };
-use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError};
-use crate::fluid::Air;
+use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError, Part};
 use crate::powertrain::WHEEL_NAMES;
 use crate::thermal::models::CoilJacket;
 use crate::thermal::tables::{CoolantUa, SurfaceTable};
@@ -109,7 +108,7 @@ impl Exchange for JacketExchange {
         self.tables =
             Some(cached(&MOTOR_TABLES, (j, s, ambient), || (CoolantUa::jacket(&j), SurfaceTable::new(&s, ambient))));
     }
-    #[inline]
+    #[inline(always)]
     fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {
         let t = self.tables.as_deref().expect("tables are sampled when the model is built");
         let mu = v.viscosity.eval(v.fluid);
@@ -117,8 +116,11 @@ impl Exchange for JacketExchange {
         (
             t.0.eval(v.coolant, mu, v.flow, v.fluid),
             surface_ua(&t.1, u.vehicle_speed, v.own[0] - v.own[1]),
-            self.data.air_flow(Air.density(u.ambient), u.vehicle_speed),
+            self.data.air_flow(v.air_density, u.vehicle_speed),
         )
+    }
+    fn to_part(part: &ThreeMassPart<Self>) -> Part {
+        Part::Motor(part.clone())
     }
 }
 

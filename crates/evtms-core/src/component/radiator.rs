@@ -7,8 +7,7 @@ use super::ThermalView;
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{Exchange, FITTED_PARAMS, Fitted, FittedElement, ThreeMassPart};
-use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError};
-use crate::fluid::Air;
+use super::{BuildContext, Component, ComponentType, Entries, HeatSource, ParamError, Part};
 use crate::interp::Grid2;
 use crate::thermal::models::{RadiatorCore, RadiatorGeometry};
 use crate::thermal::tables::{CoolantUa, radiator_air_table};
@@ -153,7 +152,7 @@ impl Exchange for CoreExchange {
         self.tables =
             Some(cached(&TABLES, core, || (CoolantUa::radiator(&core, &geom), radiator_air_table(&core, &geom))));
     }
-    #[inline]
+    #[inline(always)]
     fn exchange(&self, v: &ThermalView) -> (f64, f64, f64) {
         let t = self.tables.as_deref().expect("tables are sampled when the model is built");
         let mu = v.viscosity.eval(v.fluid);
@@ -163,7 +162,10 @@ impl Exchange for CoreExchange {
             t.0.eval(v.coolant, mu, v.flow, v.fluid),
             t.1.eval(v_face, v.own[1]),
             // the air enters at ambient
-            Air.density(u.ambient) * v_face * self.geom.a_face,
+            v.air_density * v_face * self.geom.a_face,
         )
+    }
+    fn to_part(part: &ThreeMassPart<Self>) -> Part {
+        Part::Radiator(part.clone())
     }
 }

@@ -4,8 +4,8 @@
 
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::{
-    Component, FlowSpec, HeatSource, HydraulicElement, Local, LocalPattern, ParamError, PartFlows, PartObservation,
-    ThermalPart, ThermalView,
+    Component, FlowSpec, HeatSource, HydraulicElement, Local, LocalPattern, ParamError, Part, PartFlows,
+    PartObservation, ThermalPart, ThermalView,
 };
 use crate::fluid::Coolant;
 use crate::hydraulic::PolyResistance;
@@ -163,7 +163,7 @@ impl ThreeMassData {
     }
 
     /// Mass flow of the air renewing the air mass at vehicle speed `v` and ambient air
-    /// density `rho_a` \[kg/s\].
+    /// density `rho_a` ([`ThermalView::air_density`]) \[kg/s\].
     #[inline]
     pub fn air_flow(&self, rho_a: f64, v: f64) -> f64 {
         rho_a * self.air_flow_area * (self.surface.speed_factor * v.abs() + self.natural_air_speed)
@@ -177,6 +177,11 @@ pub trait Exchange: Send + Sync + std::fmt::Debug + Clone + 'static {
     /// (fluid–body conductance \[W/K\], body–air conductance \[W/K\], mass flow of the air
     /// renewing the air mass \[kg/s\]) at one instant.
     fn exchange(&self, v: &ThermalView) -> (f64, f64, f64);
+    /// The part as a model holds it ([`ThermalPart::to_part`]): behind the interface by
+    /// default; the built-in exchanges hold it by value.
+    fn to_part(part: &ThreeMassPart<Self>) -> Part {
+        Part::Other(Box::new(part.clone()))
+    }
 }
 
 /// The paper's three-mass component: coolant cell, body and air, with the heat split between
@@ -245,7 +250,7 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
         }
         p.air_out.push(a);
     }
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
         let (ua_fb, ua_ba, air_flow) = self.exchange.exchange(v);
         let tm = ThreeMass {
@@ -288,6 +293,9 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
     }
     fn clone_box(&self) -> Box<dyn ThermalPart> {
         Box::new(self.clone())
+    }
+    fn to_part(&self) -> Part {
+        E::to_part(self)
     }
 }
 

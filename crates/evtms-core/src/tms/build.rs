@@ -55,13 +55,14 @@ impl TmsModel {
                     _ => None,
                 };
                 if let Some(part) = el.component.thermal() {
-                    let mut part = part.clone_box();
+                    let mut part = part.to_part();
                     part.prepare(ambient);
                     let group = groups.iter().position(|g| g == part.group().1).expect("groups of the layout");
                     comps.push(Comp {
                         element: e,
                         branch: b,
                         cell: cells.len(),
+                        upwind: [0; 2],
                         state: n_states,
                         n_states: part.states().len(),
                         heat: None,
@@ -122,6 +123,9 @@ impl TmsModel {
             rho,
             inputs: TmsInputs::idle(ambient),
         };
+        for c in 0..m.comps.len() {
+            m.comps[c].upwind = m.upwind_states(m.comps[c].branch, m.comps[c].cell);
+        }
         let mut u = m.inputs;
         m.apply_constant_heat(&mut u);
         m.inputs = u;

@@ -105,7 +105,7 @@ impl CoupledModel {
                 let Some(w) = part.station() else { continue };
                 let limit = part.max_inlet_temp();
                 let q = xt[self.tms.net.q_index(cp.branch)];
-                let inlet = self.tms.upwind(xt, cp.branch, cp.cell, q);
+                let inlet = cp.inlet(xt, q);
                 f[w] = f[w].min((1.0 - (inlet - limit) / self.derating.band).clamp(0.0, 1.0));
             }
         }
@@ -116,7 +116,14 @@ impl CoupledModel {
     /// components fed from outside) \[W\].
     #[inline]
     fn drive_heat(&self, s: usize, e: &DriveEval) -> f64 {
-        match self.tms.heat_inputs[s].source {
+        Self::heat_from(self.tms.heat_inputs[s].source, self.tms.inputs.heat[s], e)
+    }
+
+    /// The heat power a `source` gives for a drive evaluation `e`, `held` for components fed
+    /// from outside \[W\].
+    #[inline(always)]
+    fn heat_from(source: HeatSource, held: f64, e: &DriveEval) -> f64 {
+        match source {
             HeatSource::DriveMotor(w) => e.wheel[w].motor_heat,
             HeatSource::DriveInverter(w) => e.wheel[w].inverter_heat,
             HeatSource::Battery { resistance, voltage } => {
@@ -124,45 +131,54 @@ impl CoupledModel {
                 resistance * i * i
             }
             HeatSource::Constant(p) => p,
-            HeatSource::Input | HeatSource::None => self.tms.inputs.heat[s],
+            HeatSource::Input | HeatSource::None => held,
         }
     }
 
     /// Drive evaluation (with derating) and TMS inputs at (t, x).
     #[inline]
     pub fn evaluate(&self, t: f64, x: &[f64]) -> (Option<DriveEval>, TmsInputs) {
+        let mut u = TmsInputs::idle(self.ambient);
+        let e = self.evaluate_into(t, x, &mut u);
+        (e, u)
+    }
+
+    /// The same, with the TMS inputs written into `u`, which spares the right-hand side copies
+    /// of them (`u` comes idle: the heat powers beyond the model's heat inputs stay 0).
+    #[inline(always)]
+    fn evaluate_into(&self, t: f64, x: &[f64], u: &mut TmsInputs) -> Option<DriveEval> {
         let xt = &x[self.tms0()..];
         let n = self.tms.heat_inputs.len();
         match &self.drive {
             Some(d) => {
                 let e = d.eval_with(t, &x[..idx::LEN], &self.factors(xt));
-                let mut u = TmsInputs {
-                    vehicle_speed: e.v,
-                    ambient: self.ambient,
-                    fan: self.fan,
-                    ..TmsInputs::idle(self.ambient)
-                };
-                for s in 0..n {
-                    u.heat[s] = self.drive_heat(s, &e);
+                u.vehicle_speed = e.v;
+                u.ambient = self.ambient;
+                u.fan = self.fan;
+                let held = &self.tms.inputs.heat;
+                for ((p, h), held) in u.heat.iter_mut().zip(&self.tms.heat_inputs).zip(held) {
+                    *p = Self::heat_from(h.source, *held, &e);
                 }
-                (Some(e), u)
+                Some(e)
             }
-            None => match &self.source {
-                Source::Table(_) => {
-                    let (t0, u0, du) = &self.seg;
-                    let s = t - t0;
-                    let mut u = *u0;
-                    for k in 0..n {
-                        u.heat[k] += s * du.heat[k];
+            None => {
+                match &self.source {
+                    Source::Table(_) => {
+                        let (t0, u0, du) = &self.seg;
+                        let s = t - t0;
+                        *u = *u0;
+                        for k in 0..n {
+                            u.heat[k] += s * du.heat[k];
+                        }
+                        u.vehicle_speed += s * du.vehicle_speed;
+                        u.ambient += s * du.ambient;
+                        u.fan += s * du.fan;
+                        self.tms.apply_constant_heat(u);
                     }
-                    u.vehicle_speed += s * du.vehicle_speed;
-                    u.ambient += s * du.ambient;
-                    u.fan += s * du.fan;
-                    self.tms.apply_constant_heat(&mut u);
-                    (None, u)
+                    _ => *u = self.tms.inputs,
                 }
-                _ => (None, self.tms.inputs),
-            },
+                None
+            }
         }
     }
 
@@ -192,7 +208,8 @@ impl OdeSystem for CoupledModel {
         self.nd() + self.tms.len()
     }
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64]) {
-        let (e, u) = self.evaluate(t, x);
+        let mut u = TmsInputs::idle(self.ambient);
+        let e = self.evaluate_into(t, x, &mut u);
         let nd = self.nd();
         if let (Some(d), Some(e)) = (&self.drive, &e) {
             d.rhs_from(e, &mut dx[..nd]);
@@ -210,15 +227,8 @@ impl OdeSystem for CoupledModel {
                 // torque limits read the motors' and inverters' inlet cells
                 for (c, cp) in self.tms.comps.iter().enumerate() {
                     if self.tms.parts[c].station().is_some() {
-                        let r = &self.tms.branch_cells[cp.branch];
-                        let br = &self.tms.net.branches[cp.branch];
-                        let c0 = nd + self.tms.cell0();
-                        let n0 = nd + self.tms.node0();
-                        let deps = [
-                            if cp.cell > r.start { c0 + cp.cell - 1 } else { n0 + br.from },
-                            if cp.cell + 1 < r.end { c0 + cp.cell + 1 } else { n0 + br.to },
-                            nd + self.tms.net.q_index(cp.branch),
-                        ];
+                        let [up, down] = cp.upwind;
+                        let deps = [nd + up, nd + down, nd + self.tms.net.q_index(cp.branch)];
                         for row in 0..idx::LEN {
                             p.add_all(row, deps);
                         }

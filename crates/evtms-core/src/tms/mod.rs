@@ -12,7 +12,7 @@ pub mod build;
 pub mod coupled;
 pub mod observe;
 
-use crate::component::{HeatSource, Local, LocalPattern, ThermalPart, ThermalView};
+use crate::component::{HeatSource, Local, LocalPattern, Part, ThermalView};
 use crate::fluid::Air;
 use crate::hydraulic::Network;
 use crate::system::{Pattern, StateInfo, StateKind};
@@ -30,6 +30,9 @@ pub struct Comp {
     pub branch: usize,
     /// its coolant cell
     pub cell: usize,
+    /// the states (in the model's own numbering) upwind of its cell: for flow ≥ 0 and for
+    /// flow < 0 (see [`TmsModel::upwind_states`])
+    pub upwind: [usize; 2],
     /// offset of its own states after [`TmsModel::comp0`]
     pub state: usize,
     /// number of its own states
@@ -42,6 +45,15 @@ pub struct Comp {
     pub max_inlet_temp: f64,
     /// its air stream is a heat exchanger's (copied from its part)
     pub rejects_heat: bool,
+}
+
+impl Comp {
+    /// Its coolant inlet temperature (upwind of its cell) in the model's states `x` for its
+    /// branch's flow `q` \[K\].
+    #[inline]
+    pub fn inlet(&self, x: &[f64], q: f64) -> f64 {
+        x[if q >= 0.0 { self.upwind[0] } else { self.upwind[1] }]
+    }
 }
 
 /// A coolant cell (perfectly mixed volume).
@@ -119,7 +131,7 @@ pub struct TmsModel {
     /// components with masses of their own
     pub comps: Vec<Comp>,
     /// their thermal parts (same order)
-    pub parts: Vec<Box<dyn ThermalPart>>,
+    pub parts: Vec<Part>,
     /// heat inputs: those fed from outside first (drive, tables, FMU, real-time inputs), then
     /// the constant ones
     pub heat_inputs: Vec<HeatInput>,
@@ -210,6 +222,17 @@ impl TmsModel {
         s / r.len() as f64
     }
 
+    /// The states (in this model's own numbering) upwind of cell `i` of branch `b`: for flow
+    /// ≥ 0 (the previous cell, or the branch's `from` node) and for flow < 0 (the next cell, or
+    /// its `to` node).
+    #[inline]
+    pub fn upwind_states(&self, b: usize, i: usize) -> [usize; 2] {
+        let r = &self.branch_cells[b];
+        let (c0, n0) = (self.cell0(), self.node0());
+        let br = &self.net.branches[b];
+        [if i == r.start { n0 + br.from } else { c0 + i - 1 }, if i + 1 == r.end { n0 + br.to } else { c0 + i + 1 }]
+    }
+
     /// Temperature upwind of cell `i` of branch `b` for flow `q` \[K\].
     #[inline]
     pub fn upwind(&self, x: &[f64], b: usize, i: usize, q: f64) -> f64 {
@@ -233,11 +256,12 @@ impl TmsModel {
         ThermalView {
             fluid: x[self.cell0() + cp.cell],
             flow: q,
-            inlet: self.upwind(x, cp.branch, cp.cell, q),
+            inlet: cp.inlet(x, q),
             own: self.own(x, c),
             coolant: &self.net.coolant,
             viscosity: &self.net.viscosity,
             inputs: u,
+            air_density: Air.density(u.ambient),
             air_cp: Air.cp(u.ambient),
             air_volumetric_capacity: Self::air_volumetric_capacity(),
         }
@@ -279,14 +303,19 @@ impl TmsModel {
             let q = x[net.q_index(b)];
             let m = self.rho * q.abs();
             let r = self.branch_cells[b].clone();
-            for i in r.clone() {
-                let t = x[c0 + i];
-                let t_up = self.upwind(x, b, i, q);
-                dx[c0 + i] += m * (cool.enthalpy(t_up) - cool.enthalpy(t));
+            // along the flow, each cell receives the enthalpy of its upwind neighbour (see
+            // `upwind`), the first one its inflow node's
+            let forward = q >= 0.0;
+            let (inflow, outflow) = if forward { (br.from, br.to) } else { (br.to, br.from) };
+            let mut h_up = cool.enthalpy(x[n0 + inflow]);
+            for k in 0..r.len() {
+                let i = if forward { r.start + k } else { r.end - 1 - k };
+                let h = cool.enthalpy(x[c0 + i]);
+                dx[c0 + i] += m * (h_up - h);
+                h_up = h;
             }
-            // the branch's outflow mixes into its downstream node
-            let (node, cell) = if q >= 0.0 { (br.to, r.end - 1) } else { (br.from, r.start) };
-            dx[n0 + node] += m * (cool.enthalpy(x[c0 + cell]) - cool.enthalpy(x[n0 + node]));
+            // the branch's outflow (its last cell along the flow) mixes into its downstream node
+            dx[n0 + outflow] += m * (h_up - cool.enthalpy(x[n0 + outflow]));
         }
         // sources in cells: hoses to ambient, pumps' electric power
         let mut ambient_loss = 0.0;
@@ -311,18 +340,19 @@ impl TmsModel {
         let mut drive_heat = 0.0;
         let mut radiator_heat = 0.0;
         let mut above = false;
-        let (air_cp, air_cap) = (Air.cp(u.ambient), Self::air_volumetric_capacity());
-        for (c, cp) in self.comps.iter().enumerate() {
-            let part = &self.parts[c];
+        let (air_density, air_cp, air_cap) =
+            (Air.density(u.ambient), Air.cp(u.ambient), Self::air_volumetric_capacity());
+        for (cp, part) in self.comps.iter().zip(&self.parts) {
             let q = x[net.q_index(cp.branch)];
             let v = ThermalView {
                 fluid: x[c0 + cp.cell],
                 flow: q,
-                inlet: self.upwind(x, cp.branch, cp.cell, q),
+                inlet: cp.inlet(x, q),
                 own: &x[k0 + cp.state..k0 + cp.state + cp.n_states],
                 coolant: cool,
                 viscosity: &net.viscosity,
                 inputs: u,
+                air_density,
                 air_cp,
                 air_volumetric_capacity: air_cap,
             };
@@ -486,12 +516,8 @@ impl TmsModel {
             // colouring: this changes no Jacobian)
             pat.add_all(ii(integral::RADIATOR), input_states.iter().copied());
             pat.add_all(ii(integral::AMBIENT), input_states.iter().copied());
-            let q = off + net.q_index(cp.branch);
-            let r = self.branch_cells[cp.branch].clone();
-            let f = off + c0 + cp.cell;
-            let up = if cp.cell > r.start { f - 1 } else { off + n0 + net.branches[cp.branch].from };
-            let down = if cp.cell + 1 < r.end { f + 1 } else { off + n0 + net.branches[cp.branch].to };
-            pat.add_all(ii(integral::ABOVE_DERATING), [up, down, q]);
+            let [up, down] = cp.upwind;
+            pat.add_all(ii(integral::ABOVE_DERATING), [off + up, off + down, off + net.q_index(cp.branch)]);
         }
         for (i, cell) in self.cells.iter().enumerate() {
             if cell.ua_ambient > 0.0 {
