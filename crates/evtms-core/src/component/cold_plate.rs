@@ -189,6 +189,7 @@ impl ThermalPart for ColdPlatePart {
     fn outputs(&self) -> &'static [&'static str] {
         &["inlet_c", "fluid_c", "body_c", "ua_fluid_body_w_per_k"]
     }
+    #[inline(always)]
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
         let tb = v.own[0];
         out[0] = k_to_c(v.inlet);

@@ -276,6 +276,7 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
     fn outputs(&self) -> &'static [&'static str] {
         &THREE_MASS_OUTPUTS
     }
+    #[inline(always)]
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
         let (ua_fb, ua_ba, air_flow) = self.exchange.exchange(v);
         let (tb, ta) = (v.own[0], v.own[1]);

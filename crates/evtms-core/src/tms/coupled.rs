@@ -143,15 +143,20 @@ impl CoupledModel {
         (e, u)
     }
 
+    /// The evaluation of the drive `d` (with derating) at (t, x).
+    #[inline(always)]
+    fn drive_eval(&self, d: &DriveModel, t: f64, x: &[f64]) -> DriveEval {
+        d.eval_with(t, &x[..idx::LEN], &self.factors(&x[self.tms0()..]))
+    }
+
     /// The same, with the TMS inputs written into `u`, which spares the right-hand side copies
     /// of them (`u` comes idle: the heat powers beyond the model's heat inputs stay 0).
     #[inline(always)]
     fn evaluate_into(&self, t: f64, x: &[f64], u: &mut TmsInputs) -> Option<DriveEval> {
-        let xt = &x[self.tms0()..];
         let n = self.tms.heat_inputs.len();
         match &self.drive {
             Some(d) => {
-                let e = d.eval_with(t, &x[..idx::LEN], &self.factors(xt));
+                let e = self.drive_eval(d, t, x);
                 u.vehicle_speed = e.v;
                 u.ambient = self.ambient;
                 u.fan = self.fan;
@@ -272,9 +277,7 @@ impl OdeSystem for CoupledModel {
         };
         let dt = f64::EPSILON.sqrt() * t.abs().max(1.0);
         let nd = self.nd();
-        let (e0, _) = self.evaluate(t, x);
-        let (e1, _) = self.evaluate(t + dt, x);
-        let (e0, e1) = (e0.expect("drive"), e1.expect("drive"));
+        let (e0, e1) = (self.drive_eval(d, t, x), self.drive_eval(d, t + dt, x));
         ft.iter_mut().for_each(|v| *v = 0.0);
         d.rhs_from(&e1, &mut ft[..nd]);
         for i in 0..nd {
