@@ -84,3 +84,93 @@ impl std::ops::DerefMut for Part {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::component::{HeatSource, Local, LocalPattern};
+    use crate::fluid::Coolant;
+    use crate::thermal::tables::viscosity_table;
+    use crate::tms::TmsInputs;
+
+    /// A type from outside the crate: a body of capacity C on its coolant cell through UA.
+    #[derive(Debug, Clone)]
+    struct Lumped {
+        capacity: f64,
+        ua: f64,
+    }
+
+    impl ThermalPart for Lumped {
+        fn states(&self) -> &'static [&'static str] {
+            &["body"]
+        }
+        fn heat_source(&self) -> HeatSource {
+            HeatSource::Input
+        }
+        fn group(&self) -> (u8, &str) {
+            (9, "lumped")
+        }
+        fn prepare(&mut self, _ambient: f64) {}
+        fn pattern(&self, p: &mut LocalPattern) {
+            p.add(Local::Own(0), Local::Fluid);
+            p.add(Local::Fluid, Local::Own(0));
+        }
+        fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
+            let q = self.ua * (v.own[0] - v.fluid);
+            dx[0] = (heat - q) / self.capacity;
+            PartFlows { fluid: q, air_out: 0.0 }
+        }
+        fn heat_rate(&self, dp: f64, ft: &mut [f64]) -> f64 {
+            ft[0] = dp / self.capacity;
+            0.0
+        }
+        fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64) {
+            *e += self.capacity * (own[0] - own0[0]);
+        }
+        fn outputs(&self) -> &'static [&'static str] {
+            &["body_c"]
+        }
+        fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
+            out[0] = crate::units::k_to_c(v.own[0]);
+            PartObservation { body: v.own[0], inlet: v.inlet, air_out: 0.0 }
+        }
+        fn conductances(&self, _v: &ThermalView) -> (f64, f64) {
+            (self.ua, 0.0)
+        }
+        fn clone_box(&self) -> Box<dyn ThermalPart> {
+            Box::new(self.clone())
+        }
+    }
+
+    #[test]
+    fn a_part_the_enum_does_not_name_is_held_behind_the_interface_with_its_own_equations() {
+        let mut part = Lumped { capacity: 1000.0, ua: 10.0 }.to_part();
+        assert!(matches!(part, Part::Other(_)));
+        part.prepare(293.15);
+        assert_eq!(part.group(), (9, "lumped"));
+        let (viscosity, u) = (viscosity_table(&Coolant), TmsInputs::idle(293.15));
+        let own = [310.0];
+        let v = ThermalView {
+            fluid: 300.0,
+            flow: 1e-4,
+            inlet: 299.0,
+            own: &own,
+            coolant: &Coolant,
+            viscosity: &viscosity,
+            inputs: &u,
+            air_density: 1.2,
+            air_cp: 1005.0,
+            air_volumetric_capacity: 1200.0,
+        };
+        // 50 W in, UA ΔT = 10 W/K × 10 K = 100 W to the coolant: the body cools at 0.05 K/s
+        let mut dx = [0.0];
+        let h = part.rhs(&v, 50.0, &mut dx);
+        assert!((dx[0] + 0.05).abs() < 1e-15 && (h.fluid - 100.0).abs() < 1e-12, "{dx:?} {h:?}");
+        let mut ft = [0.0];
+        assert_eq!(part.heat_rate(2.0, &mut ft), 0.0);
+        assert!((ft[0] - 2e-3).abs() < 1e-18);
+        let mut out = [0.0];
+        let o = part.observe(&v, &mut out);
+        assert!((out[0] - 36.85).abs() < 1e-9 && o.body == 310.0 && o.inlet == 299.0);
+    }
+}
