@@ -151,6 +151,7 @@ impl ThermalPart for ColdPlatePart {
     fn group(&self) -> (u8, &str) {
         (3, &self.group)
     }
+    #[inline]
     fn max_inlet_temp(&self) -> f64 {
         self.max_inlet_temp
     }
@@ -186,6 +187,7 @@ impl ThermalPart for ColdPlatePart {
     fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64) {
         *e += self.body_capacity * (own[0] - own0[0]);
     }
+    #[inline]
     fn outputs(&self) -> &'static [&'static str] {
         &["inlet_c", "fluid_c", "body_c", "ua_fluid_body_w_per_k"]
     }

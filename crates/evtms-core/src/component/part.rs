@@ -12,9 +12,9 @@ use super::three_mass::ThreeMassPart;
 use super::{PartFlows, PartObservation, ThermalPart, ThermalView};
 
 /// A component's thermal part as a model holds it ([`ThermalPart::to_part`] makes one). It
-/// dereferences to the [`ThermalPart`] it holds; the methods of the right-hand side and of
-/// the outputs (`rhs`, `heat_rate`, `observe`) are its own and call a built-in part without
-/// the interface.
+/// dereferences to the [`ThermalPart`] it holds; the methods read in every step (`rhs`,
+/// `heat_rate`, `observe`, `outputs`, `rejects_heat`, `max_inlet_temp`, `station`) are its
+/// own and call a built-in part without the interface.
 #[derive(Debug, Clone)]
 pub enum Part {
     /// an in-wheel motor's three masses
@@ -57,6 +57,26 @@ impl Part {
     #[inline]
     pub fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
         with_part!(self, p => p.observe(v, out))
+    }
+    /// [`ThermalPart::outputs`] of the part held.
+    #[inline]
+    pub fn outputs(&self) -> &'static [&'static str] {
+        with_part!(self, p => p.outputs())
+    }
+    /// [`ThermalPart::rejects_heat`] of the part held.
+    #[inline]
+    pub fn rejects_heat(&self) -> bool {
+        with_part!(self, p => p.rejects_heat())
+    }
+    /// [`ThermalPart::max_inlet_temp`] of the part held \[K\].
+    #[inline]
+    pub fn max_inlet_temp(&self) -> f64 {
+        with_part!(self, p => p.max_inlet_temp())
+    }
+    /// [`ThermalPart::station`] of the part held.
+    #[inline]
+    pub fn station(&self) -> Option<usize> {
+        with_part!(self, p => p.station())
     }
 }
 

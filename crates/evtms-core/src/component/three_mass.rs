@@ -222,15 +222,18 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
     fn group(&self) -> (u8, &str) {
         self.group
     }
+    #[inline]
     fn station(&self) -> Option<usize> {
         self.station
     }
+    #[inline]
     fn max_inlet_temp(&self) -> f64 {
         self.max_inlet_temp
     }
     fn set_max_inlet_temp(&mut self, t: f64) {
         self.max_inlet_temp = t;
     }
+    #[inline]
     fn rejects_heat(&self) -> bool {
         self.rejects_heat
     }
@@ -273,6 +276,7 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
         *e += self.body_capacity * (own[0] - own0[0]);
         *e += self.air_volume * crate::tms::TmsModel::air_volumetric_capacity() * (own[1] - own0[1]);
     }
+    #[inline]
     fn outputs(&self) -> &'static [&'static str] {
         &THREE_MASS_OUTPUTS
     }
