@@ -5,7 +5,7 @@
 //! never counts of kinds.
 
 use evtms_core::component::HeatSource;
-use evtms_core::system::OdeSystem;
+use evtms_core::system::{Observed, OdeSystem};
 use evtms_core::tms::coupled::{CoupledModel, Source};
 use evtms_core::tms::{TmsInputs, TmsModel, integral};
 use evtms_core::units::c_to_k;
@@ -208,4 +208,33 @@ fn the_derived_pattern_covers_every_dependency_of_the_right_hand_side() {
         }
     }
     assert!(missing.is_empty(), "undeclared dependencies:\n{}", missing.join("\n"));
+}
+
+#[test]
+fn every_built_in_part_behind_the_open_interface_gives_the_same_model() {
+    // the built-ins are held by value for speed (`component::Part`); a type from outside is
+    // held behind `dyn ThermalPart`: both paths must be the same equations, bit for bit
+    for name in ["B3", "A2"] {
+        let layout = load_layout(name, None).unwrap().layout;
+        let vehicle = VehicleConfig::builtin();
+        let cycle = load_cycle("wltc").unwrap();
+        let (fast, x0) = build(&layout, &vehicle, &cycle, &RunConditions::default());
+        let mut open = fast.clone();
+        for p in open.tms.parts.iter_mut() {
+            *p = evtms_core::component::Part::Other(p.clone_box());
+        }
+        assert!(open.tms.parts.iter().all(|p| matches!(p, evtms_core::component::Part::Other(_))));
+        // a state away from the start: warm bodies, flowing coolant
+        let x: Vec<f64> = x0.iter().enumerate().map(|(i, v)| v * (1.0 + 1e-3 * (i % 7) as f64)).collect();
+        let (mut a, mut b) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        for t in [0.0, 100.0, 1000.0] {
+            fast.rhs(t, &x, &mut a);
+            open.rhs(t, &x, &mut b);
+            assert_eq!(a, b, "{name}: right-hand side at t = {t} s");
+        }
+        let (mut oa, mut ob) = (vec![0.0; fast.output_names().len()], vec![0.0; open.output_names().len()]);
+        fast.observe(10.0, &x, &mut oa);
+        open.observe(10.0, &x, &mut ob);
+        assert_eq!(oa, ob, "{name}: outputs");
+    }
 }

@@ -15,7 +15,7 @@ use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
 use super::registry::{TableCache, cached};
 use super::three_mass::{FITTED_PARAMS, Fitted, FittedElement};
 use super::{
-    BuildContext, Component, ComponentType, Entries, HeatSource, Local, LocalPattern, ParamError, PartFlows,
+    BuildContext, Component, ComponentType, Entries, HeatSource, Local, LocalPattern, ParamError, Part, PartFlows,
     PartObservation, ThermalPart, ThermalView,
 };
 use crate::thermal::models::ColdPlate;
@@ -151,6 +151,7 @@ impl ThermalPart for ColdPlatePart {
     fn group(&self) -> (u8, &str) {
         (3, &self.group)
     }
+    #[inline]
     fn max_inlet_temp(&self) -> f64 {
         self.max_inlet_temp
     }
@@ -171,7 +172,7 @@ impl ThermalPart for ColdPlatePart {
         p.add(b, Local::Inputs);
         p.air_out.push(b);
     }
-    #[inline]
+    #[inline(always)]
     fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
         let tb = v.own[0];
         let q_fb = self.ua(v) * (v.fluid - tb);
@@ -186,9 +187,11 @@ impl ThermalPart for ColdPlatePart {
     fn stored_heat(&self, own: &[f64], own0: &[f64], e: &mut f64) {
         *e += self.body_capacity * (own[0] - own0[0]);
     }
+    #[inline]
     fn outputs(&self) -> &'static [(&'static str, &'static str)] {
         &[("inlet_c", "degC"), ("fluid_c", "degC"), ("body_c", "degC"), ("ua_fluid_body_w_per_k", "W/K")]
     }
+    #[inline(always)]
     fn observe(&self, v: &ThermalView, out: &mut [f64]) -> PartObservation {
         let tb = v.own[0];
         out[0] = k_to_c(v.inlet);
@@ -202,5 +205,8 @@ impl ThermalPart for ColdPlatePart {
     }
     fn clone_box(&self) -> Box<dyn ThermalPart> {
         Box::new(self.clone())
+    }
+    fn to_part(&self) -> Part {
+        Part::ColdPlate(self.clone())
     }
 }
