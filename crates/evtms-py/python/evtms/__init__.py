@@ -1,0 +1,487 @@
+"""evtms from Python: thermal management systems of electric vehicles with in-wheel motors.
+
+The functions mirror the command line (``evtms run``, ``compare``, ``hydraulics``, ``drive``,
+``cycles``, ``layouts``) and call the same Rust code in-process; :class:`Model` steps the one
+fixed-step driver (the model inside the FMU) from Python.
+
+>>> import evtms
+>>> r = evtms.run(layout="B3", cycle="wltc", ambient_c=45.0)
+>>> r.summary["pump_power_mean_w"]          # the keys and values of `evtms run --json`
+>>> df = r.timeseries.to_pandas()           # columns with units in their names
+
+Errors: bad input (a file, a name, a value out of range) raises ``ValueError``, a failed
+solve ``RuntimeError``, each with the CLI's one-line message. Runs release the GIL (threads
+run several at once) and stop on Ctrl-C (``KeyboardInterrupt``).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Union
+
+import numpy as np
+
+from . import _native
+
+__version__: str = _native.__version__
+
+__all__ = [
+    "run",
+    "compare",
+    "hydraulics",
+    "drive",
+    "cycles",
+    "layouts",
+    "Run",
+    "Compare",
+    "Drive",
+    "Timeseries",
+    "Model",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _path(p: Optional[PathLike]) -> Optional[str]:
+    return None if p is None else os.fspath(p)
+
+
+def _conditions(
+    ambient_c: float,
+    initial_temp_c: Optional[float],
+    motor_min_flow_lpm: Optional[float],
+    inverter_min_flow_lpm: Optional[float],
+    motor_max_inlet_c: Optional[float],
+    inverter_max_inlet_c: Optional[float],
+    fan: float,
+    derating: bool,
+    rtol: float,
+    sample_hz: float,
+    vehicle: Optional[PathLike],
+    components: Optional[PathLike],
+) -> Dict[str, Any]:
+    def opt(x: Optional[float]) -> Optional[float]:
+        return None if x is None else float(x)
+
+    return {
+        "ambient_c": float(ambient_c),
+        "initial_temp_c": opt(initial_temp_c),
+        "motor_min_flow_lpm": opt(motor_min_flow_lpm),
+        "inverter_min_flow_lpm": opt(inverter_min_flow_lpm),
+        "motor_max_inlet_c": opt(motor_max_inlet_c),
+        "inverter_max_inlet_c": opt(inverter_max_inlet_c),
+        "fan": float(fan),
+        "derating": bool(derating),
+        "rtol": float(rtol),
+        "sample_hz": float(sample_hz),
+        "vehicle": _path(vehicle),
+        "components": _path(components),
+    }
+
+
+class Timeseries:
+    """Samples of a run, column by column; each column name carries its unit (``time_s``,
+    ``pump_power_w``, ``motor_FL_body_c``), as in ``timeseries.csv``.
+
+    The columns are NumPy ``float64`` arrays over the buffers Rust filled (no CSV round-trip).
+    """
+
+    def __init__(self, names: Sequence[str], data: Sequence[bytes], units: Optional[Sequence[str]] = None):
+        self._names: List[str] = list(names)
+        self._arrays: Dict[str, np.ndarray] = {n: np.frombuffer(b, dtype="<f8") for n, b in zip(names, data)}
+        self._units: Optional[List[str]] = None if units is None else list(units)
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names (units in the names)."""
+        return list(self._names)
+
+    @property
+    def units(self) -> Optional[Dict[str, str]]:
+        """The unit of each column (FMI style: ``W``, ``degC``, ``l/min``), where the model
+        declares them (:meth:`Model.run_steps`); ``None`` for a study run (the unit is the
+        name's suffix)."""
+        return None if self._units is None else dict(zip(self._names, self._units))
+
+    def __len__(self) -> int:
+        return 0 if not self._names else len(self._arrays[self._names[0]])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """One column as a read-only NumPy array."""
+        try:
+            return self._arrays[name]
+        except KeyError:
+            raise KeyError(f"no column {name} (columns: {', '.join(self._names)})") from None
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._arrays
+
+    def __repr__(self) -> str:
+        return f"Timeseries({len(self)} rows × {len(self._names)} columns)"
+
+    def to_numpy(self) -> Dict[str, np.ndarray]:
+        """The columns as a dict of NumPy arrays (read-only views, no copy)."""
+        return dict(self._arrays)
+
+    def to_pandas(self) -> "Any":
+        """The samples as a ``pandas.DataFrame`` (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Timeseries.to_pandas needs pandas: pip install pandas") from e
+        return pd.DataFrame({n: self._arrays[n] for n in self._names}, columns=self._names)
+
+    def to_polars(self) -> "Any":
+        """The samples as a ``polars.DataFrame`` (needs polars)."""
+        try:
+            import polars as pl
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Timeseries.to_polars needs polars: pip install polars") from e
+        return pl.DataFrame({n: self._arrays[n] for n in self._names})
+
+
+class Run:
+    """One coupled run (:func:`run`)."""
+
+    def __init__(self, summary_json: str, names: Sequence[str], data: Sequence[bytes]):
+        self.summary: Dict[str, Any] = json.loads(summary_json)
+        """The summary: the same keys and values as ``evtms run --json``."""
+        self.timeseries: Timeseries = Timeseries(names, data)
+        """The samples at ``sample_hz`` (columns as in ``timeseries.csv``)."""
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return f"Run({s['layout']} over {s['cycle']} at {s['ambient_c']} °C, {self.timeseries!r})"
+
+
+class Drive:
+    """One drive run (:func:`drive`)."""
+
+    def __init__(self, summary_json: str, names: Sequence[str], data: Sequence[bytes]):
+        self.summary: Dict[str, Any] = json.loads(summary_json)
+        """The summary: the same keys and values as ``evtms drive --json``."""
+        self.timeseries: Timeseries = Timeseries(names, data)
+        """The samples at ``sample_hz``."""
+
+    def __repr__(self) -> str:
+        return f"Drive({self.summary['cycle']}, {self.timeseries!r})"
+
+
+class Compare:
+    """Layouts compared over cycles (:func:`compare`)."""
+
+    def __init__(self, summary_json: str, table_csv: str, markdown: str):
+        self.summary: Dict[str, Any] = json.loads(summary_json)
+        """The same keys and values as ``evtms compare --json``: ``ambient_c``, ``runs``,
+        ``recommendation``, ``wall_time_s``."""
+        self.table_csv: str = table_csv
+        """Table 3 as CSV (``table3.csv`` of ``evtms compare --out``)."""
+        self.markdown: str = markdown
+        """Table 3 as Markdown (what ``evtms compare`` prints)."""
+
+    @property
+    def runs(self) -> List[Dict[str, Any]]:
+        """Every run's summary (as ``evtms run --json``)."""
+        return self.summary["runs"]
+
+    @property
+    def recommendation(self) -> Dict[str, Any]:
+        """The recommended layout and why."""
+        return self.summary["recommendation"]
+
+    def table(self) -> "Any":
+        """Table 3 as a ``pandas.DataFrame`` (needs pandas): one row a layout and cycle, with
+        the paper's figure beside each computed one."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Compare.table needs pandas: pip install pandas") from e
+        return pd.read_csv(io.StringIO(self.table_csv))
+
+    def __repr__(self) -> str:
+        return f"Compare({len(self.runs)} runs, recommended: {self.recommendation.get('layout')})"
+
+
+def run(
+    layout: PathLike = "B3",
+    cycle: Optional[PathLike] = None,
+    *,
+    inputs: Optional[PathLike] = None,
+    ambient_c: float = 45.0,
+    initial_temp_c: Optional[float] = None,
+    motor_min_flow_lpm: Optional[float] = None,
+    inverter_min_flow_lpm: Optional[float] = None,
+    motor_max_inlet_c: Optional[float] = None,
+    inverter_max_inlet_c: Optional[float] = None,
+    fan: float = 0.0,
+    derating: bool = False,
+    rtol: float = 1e-4,
+    sample_hz: float = 1.0,
+    vehicle: Optional[PathLike] = None,
+    components: Optional[PathLike] = None,
+    columns: Optional[Sequence[str]] = None,
+) -> Run:
+    """Runs a layout over a cycle: coupled e-drive, coolant hydraulics and thermal network
+    (``evtms run``).
+
+    Args:
+        layout: a built-in layout (A1 A2 B1 B2 B3) or a layout TOML file.
+        cycle: a built-in cycle (see :func:`cycles`) or a CSV file ``time_s,speed_kmh[,grade_pct]``;
+            default ``"wltc"`` (unless ``inputs`` is given).
+        inputs: instead of a cycle, a CSV table of TMS inputs (``tms_inputs.csv``): the TMS runs alone.
+        ambient_c: ambient temperature [°C] (−40…60; the paper: 45).
+        initial_temp_c: initial temperature of coolant, bodies and air [°C] (default: ambient).
+        motor_min_flow_lpm: minimum coolant flow of each motor [l/min] (default: the library's, 8).
+        inverter_min_flow_lpm: minimum coolant flow of each inverter [l/min] (default: 5).
+        motor_max_inlet_c: motor coolant inlet limit for derating [°C] (default: 65).
+        inverter_max_inlet_c: inverter coolant inlet limit for derating [°C] (default: 65).
+        fan: radiator fan command 0…1 (0: off, as in the paper).
+        derating: derate motor torque above the inlet limits (off in the paper).
+        rtol: relative tolerance of the integrator (1e-8…1e-3).
+        sample_hz: output sampling rate [Hz] (0…100].
+        vehicle: vehicle TOML file (default: the built-in Table 2 car).
+        components: component library TOML (default: the layout's, else the built-in one).
+        columns: keep only these columns of the time series (default: all).
+
+    Returns:
+        :class:`Run` with ``summary`` (as ``evtms run --json``) and ``timeseries``.
+
+    Raises:
+        ValueError: bad input (the CLI's message, e.g. ``ambient_c 99: must lie in -40…60 °C``).
+        RuntimeError: the solve failed.
+    """
+    if cycle is None and inputs is None:
+        cycle = "wltc"
+    cond = _conditions(
+        ambient_c, initial_temp_c, motor_min_flow_lpm, inverter_min_flow_lpm, motor_max_inlet_c,
+        inverter_max_inlet_c, fan, derating, rtol, sample_hz, vehicle, components,
+    )
+    cols = None if columns is None else [str(c) for c in columns]
+    return Run(*_native.run(os.fspath(layout), _path(cycle), _path(inputs), cond, cols))
+
+
+def compare(
+    layouts: Sequence[PathLike] = ("A1", "A2", "B1", "B2", "B3"),
+    cycles: Sequence[PathLike] = ("wltc", "artemis"),
+    *,
+    ambient_c: float = 45.0,
+    initial_temp_c: Optional[float] = None,
+    motor_min_flow_lpm: Optional[float] = None,
+    inverter_min_flow_lpm: Optional[float] = None,
+    motor_max_inlet_c: Optional[float] = None,
+    inverter_max_inlet_c: Optional[float] = None,
+    fan: float = 0.0,
+    derating: bool = False,
+    rtol: float = 1e-4,
+    vehicle: Optional[PathLike] = None,
+    components: Optional[PathLike] = None,
+) -> Compare:
+    """Compares layouts over cycles, in parallel: the paper's Table 3 and the recommended
+    layout (``evtms compare``). The conditions are those of :func:`run`.
+
+    Returns:
+        :class:`Compare`: ``summary`` (as ``evtms compare --json``), ``table()`` (a DataFrame),
+        ``markdown``, ``recommendation``.
+    """
+    cond = _conditions(
+        ambient_c, initial_temp_c, motor_min_flow_lpm, inverter_min_flow_lpm, motor_max_inlet_c,
+        inverter_max_inlet_c, fan, derating, rtol, 1.0, vehicle, components,
+    )
+    if isinstance(layouts, (str, os.PathLike)):
+        layouts = [layouts]
+    if isinstance(cycles, (str, os.PathLike)):
+        cycles = [cycles]
+    return Compare(*_native.compare([os.fspath(x) for x in layouts], [os.fspath(c) for c in cycles], cond))
+
+
+def hydraulics(layout: PathLike = "B3", *, coolant_temp_c: float = 45.0, components: Optional[PathLike] = None) -> Dict[str, Any]:
+    """A layout's coolant network at its steady operating point under flow control: pump
+    commands, flows, pressure drops, electric power (``evtms hydraulics --json``).
+
+    Args:
+        layout: a built-in layout or a layout TOML file.
+        coolant_temp_c: coolant temperature everywhere [°C] (−40…130).
+        components: component library TOML (default: the layout's, else the built-in one).
+    """
+    return json.loads(_native.hydraulics(os.fspath(layout), _path(components), float(coolant_temp_c)))
+
+
+def drive(cycle: PathLike = "wltc", *, vehicle: Optional[PathLike] = None, sample_hz: float = 10.0) -> Drive:
+    """A vehicle over a cycle: speeds, torques, powers and heat powers of the e-drives
+    (``evtms drive``).
+
+    Args:
+        cycle: a built-in cycle or a CSV file.
+        vehicle: vehicle TOML file (default: the built-in Table 2 car).
+        sample_hz: output sampling rate [Hz] (0…1000].
+    """
+    return Drive(*_native.drive(os.fspath(cycle), _path(vehicle), float(sample_hz)))
+
+
+def cycles(cycle: Optional[PathLike] = None) -> List[Dict[str, Any]]:
+    """The built-in driving cycles with their statistics (``evtms cycles --json``), or those of
+    one cycle (a built-in name or a CSV file)."""
+    return json.loads(_native.cycles(_path(cycle)))
+
+
+def layouts(layouts: Optional[Sequence[PathLike]] = None, *, components: Optional[PathLike] = None) -> List[Dict[str, Any]]:
+    """The built-in layouts (or the given ones) with their pump, branch and node counts and
+    description (``evtms layouts``)."""
+    specs = None if layouts is None else [os.fspath(x) for x in ([layouts] if isinstance(layouts, str) else layouts)]
+    return json.loads(_native.layouts(specs, _path(components)))
+
+
+class Model:
+    """A layout's model stepped with fixed steps: the one fixed-step driver, the model the FMU
+    holds (``evtms fmu --part tms`` / ``--part full --drive-input torque``).
+
+    >>> m = evtms.Model(layout="B3", part="tms", step_ms=1)
+    >>> m.set_inputs({"motor_FL_heat_w": 800.0, "speed_kmh": 60.0})
+    >>> m.step(1000)                      # one simulated second, in Rust
+    >>> m.outputs()["pump_power_w"]
+
+    Part ``tms``: the inputs are the heat powers, vehicle speed, ambient, fan and pump commands
+    (see :attr:`inputs`); part ``full``: the four motor torques, the brake force, fan and pumps.
+    Every value is checked by the one policy: a value out of range or not finite raises
+    ``ValueError`` and the input keeps its last value.
+    """
+
+    def __init__(
+        self,
+        layout: PathLike = "B3",
+        part: str = "tms",
+        step_ms: float = 1.0,
+        *,
+        ambient_c: float = 45.0,
+        initial_temp_c: Optional[float] = None,
+        motor_min_flow_lpm: Optional[float] = None,
+        inverter_min_flow_lpm: Optional[float] = None,
+        motor_max_inlet_c: Optional[float] = None,
+        inverter_max_inlet_c: Optional[float] = None,
+        fan: float = 0.0,
+        derating: bool = False,
+        vehicle: Optional[PathLike] = None,
+        components: Optional[PathLike] = None,
+        start_speed_kmh: float = 0.0,
+    ):
+        """Builds the model at time 0, every temperature at ``initial_temp_c`` (default: ambient)
+        and the coolant network at its operating point there.
+
+        Args:
+            layout: a built-in layout or a layout TOML file.
+            part: ``"tms"`` (hydraulics and thermal network) or ``"full"`` (with vehicle and e-drives).
+            step_ms: the fixed step [ms].
+            start_speed_kmh: the vehicle's speed at the start (part ``full``) [km/h].
+            The other arguments are the run conditions of :func:`run`.
+        """
+        cond = _conditions(
+            ambient_c, initial_temp_c, motor_min_flow_lpm, inverter_min_flow_lpm, motor_max_inlet_c,
+            inverter_max_inlet_c, fan, derating, 1e-4, 1.0, vehicle, components,
+        )
+        self._m = _native.Model(os.fspath(layout), str(part), float(step_ms), cond, float(start_speed_kmh))
+
+    @property
+    def inputs(self) -> List[Dict[str, Any]]:
+        """Every input: ``name`` (unit in the name), ``unit``, ``min``, ``max``, ``start``, ``description``."""
+        return [
+            {"name": n, "unit": u, "min": lo, "max": hi, "start": s, "description": d}
+            for (n, u, lo, hi, s, d) in self._m.inputs
+        ]
+
+    @property
+    def input_names(self) -> List[str]:
+        """The input names."""
+        return [i[0] for i in self._m.inputs]
+
+    @property
+    def output_names(self) -> List[str]:
+        """The output names, each with its unit in the name (``pump_power_w``)."""
+        return self._m.output_names
+
+    @property
+    def output_units(self) -> Dict[str, str]:
+        """The unit of each output (FMI style: ``W``, ``degC``, ``l/min``)."""
+        return dict(zip(self._m.output_names, self._m.output_units))
+
+    @property
+    def time(self) -> float:
+        """The current time [s] (a count of steps times the step: no drift)."""
+        return self._m.time
+
+    @property
+    def step_s(self) -> float:
+        """The fixed step [s]."""
+        return self._m.step_s
+
+    def input_values(self) -> Dict[str, float]:
+        """The current (last valid) value of every input."""
+        return dict(self._m.input_values())
+
+    def set_inputs(self, values: Optional[Mapping[str, float]] = None, **named: float) -> None:
+        """Sets inputs by name (a mapping, keyword arguments or both); they hold until set again.
+
+        Raises:
+            ValueError: an unknown name, or a value out of range or not finite (then none is set):
+                ``speed_kmh = -5: must lie in 0…400 km/h``.
+        """
+        v: Dict[str, float] = {}
+        if values is not None:
+            v.update({str(k): float(x) for k, x in values.items()})
+        v.update({k: float(x) for k, x in named.items()})
+        self._m.set_inputs(v)
+
+    def step(self, n: int = 1) -> None:
+        """Takes ``n`` fixed steps with the inputs as set (in Rust, the GIL released; Ctrl-C
+        stops between chunks of 10 000 steps).
+
+        Raises:
+            RuntimeError: a step failed (the state is held; stepping may go on).
+        """
+        if n < 0:
+            raise ValueError(f"n {n}: must be >= 0")
+        self._m.step(int(n))
+
+    def outputs(self) -> Dict[str, float]:
+        """The outputs at the current time, by name."""
+        return dict(zip(self._m.output_names, self._m.outputs()))
+
+    def run_steps(
+        self, table: Any, steps_per_row: int = 1, outputs: Optional[Sequence[str]] = None
+    ) -> Timeseries:
+        """Steps through a table of inputs in Rust (no Python per step): for each row its inputs
+        are set, ``steps_per_row`` steps taken, and the outputs recorded.
+
+        Args:
+            table: the inputs by name: a dict of arrays, a pandas or polars DataFrame; all columns
+                of one length. A ``time_s`` column is ignored (rows are ``steps_per_row`` steps apart).
+            steps_per_row: steps per row.
+            outputs: record only these outputs (default: all; ``time_s`` is one).
+
+        Returns:
+            :class:`Timeseries`: one row per table row, the outputs after its steps.
+
+        Raises:
+            ValueError: an unknown input, columns of different lengths, or a value out of range
+                (``row 12: speed_kmh = -5: must lie in 0…400 km/h``), all before the first step.
+        """
+        names = list(table.columns) if hasattr(table, "columns") else list(table.keys())
+        cols = []
+        for name in names:
+            if name == "time_s":
+                continue
+            a = np.ascontiguousarray(np.asarray(table[name], dtype=np.float64), dtype="<f8")
+            if a.ndim != 1:
+                raise ValueError(f"column {name}: must be one-dimensional")
+            cols.append((str(name), a.tobytes()))
+        outs = None if outputs is None else [str(o) for o in outputs]
+        kept, data = self._m.run_steps(cols, int(steps_per_row), outs)
+        units = self.output_units
+        return Timeseries(kept, data, [units[k] for k in kept])
+
+    def __repr__(self) -> str:
+        return f"Model(t = {self.time:.3f} s, {len(self.input_names)} inputs, {len(self.output_names)} outputs)"

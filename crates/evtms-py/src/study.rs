@@ -1,0 +1,245 @@
+//! The studies of the CLI from Python: `run`, `compare`, `hydraulics`, `drive`, `cycles`,
+//! `layouts`. Each loads its inputs with `evtms-io` and calls `evtms-study` exactly as the
+//! command does; summaries cross as the command's `--json` text.
+
+use crate::columns::ColumnSink;
+use crate::conditions::Conditions;
+use crate::errors;
+use crate::interrupt;
+use evtms_core::tms::coupled::Source;
+use evtms_core::units::c_to_k;
+use evtms_io::cycles::{BUILTIN_CYCLES, builtin_cycle, load_cycle};
+use evtms_io::layouts::{builtin_layout_names, load_layout};
+use evtms_io::tms_inputs::load_tms_inputs;
+use evtms_io::vehicle::load_vehicle;
+use evtms_study::compare::{Recommendation, compare as compare_layouts, recommend, table3_csv, table3_markdown};
+use evtms_study::drive::{DriveOptions, run_drive};
+use evtms_study::hydraulics::operating_point;
+use evtms_study::run::{RunSummary, Scenario, heat_input_names, run_scenario};
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// A summary as JSON text (what `--json` prints, without the indentation).
+fn json(s: &impl Serialize) -> PyResult<String> {
+    serde_json::to_string(s).map_err(|e| errors::runtime(&e))
+}
+
+/// Summary JSON, column names and column buffers of a run.
+type RunOut = (String, Vec<String>, Vec<Py<PyBytes>>);
+
+/// `evtms run`: a layout over a cycle (or the TMS alone on a table of inputs).
+#[pyfunction]
+#[pyo3(signature = (layout, cycle, inputs, conditions, columns=None))]
+pub fn run(
+    py: Python<'_>,
+    layout: String,
+    cycle: Option<String>,
+    inputs: Option<PathBuf>,
+    conditions: Conditions,
+    columns: Option<Vec<String>>,
+) -> PyResult<RunOut> {
+    let cond = conditions.to_run()?;
+    let layout = load_layout(&layout, conditions.components.as_deref()).map_err(errors::input)?.layout;
+    let heat = heat_input_names(&layout);
+    let scenario = match (cycle, inputs) {
+        (Some(c), None) => {
+            let cycle = load_cycle(&c).map_err(errors::input)?;
+            let vehicle = load_vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
+            let name = cycle.name().to_string();
+            Scenario::new(layout, Some(vehicle), Source::Cycle(cycle), name, cond)
+        }
+        (None, Some(p)) => {
+            let table = load_tms_inputs(&p, cond.ambient_c, &heat).map_err(errors::input)?;
+            Scenario::new(layout, None, Source::Table(table), p.display().to_string(), cond)
+        }
+        _ => return Err(errors::value("give cycle= (a name or a CSV file) or inputs= (a CSV file), not both")),
+    }
+    .map_err(errors::scenario)?;
+    let (summary, sink) = interrupt::run(py, move || {
+        let mut sink = ColumnSink::new(columns);
+        run_scenario(&scenario, &mut sink).map(|r| (r.summary, sink))
+    })?
+    .map_err(|e| errors::runtime(&e))?;
+    let missing = sink.missing();
+    if !missing.is_empty() {
+        return Err(errors::value(format!("columns: the run has no column {}", missing.join(", "))));
+    }
+    let (names, data) = sink.into_py(py)?;
+    Ok((json(&summary)?, names, data))
+}
+
+#[derive(Serialize)]
+struct CompareJson<'a> {
+    ambient_c: f64,
+    runs: Vec<&'a RunSummary>,
+    recommendation: &'a Recommendation,
+    wall_time_s: f64,
+}
+
+/// Loads each of `specs`, refusing none or a name given twice.
+fn load_all<T>(
+    specs: &[String],
+    what: &str,
+    load: impl Fn(&str) -> PyResult<T>,
+    name: impl Fn(&T) -> &str,
+) -> PyResult<Vec<T>> {
+    let specs: Vec<&str> = specs.iter().map(|s| s.trim()).filter(|s| !s.is_empty()).collect();
+    if specs.is_empty() {
+        return Err(errors::value(format!("{what}: give at least one")));
+    }
+    let items = specs.into_iter().map(load).collect::<PyResult<Vec<T>>>()?;
+    for (i, a) in items.iter().enumerate() {
+        if items[..i].iter().any(|b| name(b) == name(a)) {
+            return Err(errors::value(format!("{what}: {} is given twice", name(a))));
+        }
+    }
+    Ok(items)
+}
+
+/// `evtms compare`: every layout over every cycle. Returns the `--json` text, Table 3 as
+/// CSV and as Markdown.
+#[pyfunction]
+pub fn compare(
+    py: Python<'_>,
+    layouts: Vec<String>,
+    cycles: Vec<String>,
+    conditions: Conditions,
+) -> PyResult<(String, String, String)> {
+    let start = Instant::now();
+    let cond = conditions.to_run()?;
+    let comp = conditions.components.as_deref();
+    let layouts = load_all(
+        &layouts,
+        "layouts",
+        |s| Ok(load_layout(s, comp).map_err(errors::input)?.layout),
+        |l| l.name.as_str(),
+    )?;
+    let cycles = load_all(&cycles, "cycles", |s| load_cycle(s).map_err(errors::input), |c| c.name())?;
+    let vehicle = load_vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
+    let runs = interrupt::run(py, move || compare_layouts(&layouts, &cycles, &vehicle, &cond, |_| {}))?
+        .map_err(|e| errors::runtime(&e))?;
+    let rec = recommend(&runs);
+    let j = CompareJson {
+        ambient_c: cond.ambient_c,
+        runs: runs.iter().map(|r| &r.summary).collect(),
+        recommendation: &rec,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    Ok((json(&j)?, table3_csv(&runs), table3_markdown(&runs, cond.ambient_c)))
+}
+
+/// `evtms hydraulics`: a layout's steady operating point at one coolant temperature.
+#[pyfunction]
+#[pyo3(signature = (layout, components=None, coolant_temp_c=45.0))]
+pub fn hydraulics(
+    py: Python<'_>,
+    layout: String,
+    components: Option<PathBuf>,
+    coolant_temp_c: f64,
+) -> PyResult<String> {
+    if !(-40.0..=130.0).contains(&coolant_temp_c) {
+        return Err(errors::value(format!(
+            "coolant_temp_c {}: must lie in -40…130 °C",
+            evtms_io::error::num(coolant_temp_c)
+        )));
+    }
+    let layout = load_layout(&layout, components.as_deref()).map_err(errors::input)?.layout;
+    let (summary, _) =
+        py.detach(move || operating_point(&layout, c_to_k(coolant_temp_c))).map_err(|e| errors::runtime(&e))?;
+    json(&summary)
+}
+
+/// `evtms drive`: the vehicle over a cycle. Returns the `--json` text and the time series.
+#[pyfunction]
+#[pyo3(signature = (cycle, vehicle=None, sample_hz=10.0))]
+pub fn drive(py: Python<'_>, cycle: String, vehicle: Option<PathBuf>, sample_hz: f64) -> PyResult<RunOut> {
+    if !(sample_hz.is_finite() && sample_hz > 0.0 && sample_hz <= 1000.0) {
+        return Err(errors::value(format!("sample_hz {}: must be in (0, 1000]", evtms_io::error::num(sample_hz))));
+    }
+    let cycle = load_cycle(&cycle).map_err(errors::input)?;
+    let vehicle = load_vehicle(vehicle.as_deref()).map_err(errors::input)?;
+    let opts = DriveOptions { sample_hz, ..DriveOptions::default() };
+    let (summary, sink) = interrupt::run(py, move || {
+        let mut sink = ColumnSink::new(None);
+        run_drive(&vehicle, &cycle, &opts, &mut sink).map(|r| (r.summary, sink))
+    })?
+    .map_err(|e| errors::runtime(&e))?;
+    let (names, data) = sink.into_py(py)?;
+    Ok((json(&summary)?, names, data))
+}
+
+#[derive(Serialize)]
+struct CycleRow {
+    name: String,
+    description: String,
+    duration_s: f64,
+    distance_km: f64,
+    v_max_kmh: f64,
+    v_mean_kmh: f64,
+    accel_max_m_per_s2: f64,
+    decel_max_m_per_s2: f64,
+}
+
+/// `evtms cycles --json`: the built-in cycles (or one cycle) with their statistics.
+#[pyfunction]
+#[pyo3(signature = (cycle=None))]
+pub fn cycles(cycle: Option<String>) -> PyResult<String> {
+    let list = match &cycle {
+        Some(spec) => vec![(spec.clone(), "user cycle".to_string(), load_cycle(spec).map_err(errors::input)?)],
+        None => BUILTIN_CYCLES
+            .iter()
+            .filter_map(|c| Some((c.name.to_string(), c.description.to_string(), builtin_cycle(c.name)?)))
+            .collect(),
+    };
+    let rows: Vec<CycleRow> = list
+        .into_iter()
+        .map(|(name, description, c)| {
+            let s = c.stats();
+            CycleRow {
+                name,
+                description,
+                duration_s: s.duration_s,
+                distance_km: s.distance_m * 1e-3,
+                v_max_kmh: s.v_max * 3.6,
+                v_mean_kmh: s.v_mean * 3.6,
+                accel_max_m_per_s2: s.accel_max,
+                decel_max_m_per_s2: s.decel_max,
+            }
+        })
+        .collect();
+    json(&rows)
+}
+
+#[derive(Serialize)]
+struct LayoutRow {
+    name: String,
+    pumps: usize,
+    branches: usize,
+    nodes: usize,
+    description: String,
+    origin: String,
+}
+
+/// `evtms layouts`: the built-in layouts (or the given ones) with their sizes.
+#[pyfunction]
+#[pyo3(signature = (layouts=None, components=None))]
+pub fn layouts(layouts: Option<Vec<String>>, components: Option<PathBuf>) -> PyResult<String> {
+    let specs: Vec<String> = layouts.unwrap_or_else(|| builtin_layout_names().into_iter().map(String::from).collect());
+    let mut rows = Vec::new();
+    for spec in &specs {
+        let loaded = load_layout(spec, components.as_deref()).map_err(errors::input)?;
+        let net = loaded.layout.network();
+        rows.push(LayoutRow {
+            name: loaded.layout.name.clone(),
+            pumps: net.pumps.len(),
+            branches: net.branches.len(),
+            nodes: net.nodes.len(),
+            description: loaded.layout.description.clone(),
+            origin: loaded.origin,
+        });
+    }
+    json(&rows)
+}
