@@ -36,17 +36,20 @@ def main():
     ap.add_argument("--steps-repeat", type=int, default=3, help="repetitions of run_steps (default 3)")
     a = ap.parse_args()
 
-    evtms.run("B3", "wltc")  # warm-up
-    py, rust = [], []
-    for _ in range(a.repeat):
-        t0 = time.perf_counter()
-        r = evtms.run("B3", "wltc")
-        py.append(time.perf_counter() - t0)
-        rust.append(r.summary["wall_time_s"])
-    mp, mr = statistics.median(py), statistics.median(rust)
-    print(f"run B3 wltc: Python {mp * 1e3:.1f} ms median (min {min(py) * 1e3:.1f}), "
-          f"Rust run_scenario inside it {mr * 1e3:.1f} ms median (min {min(rust) * 1e3:.1f}): "
-          f"overhead {100 * (mp / mr - 1):+.2f} % (median), {100 * (min(py) / min(rust) - 1):+.2f} % (min)")
+    # the criterion bench runs with a NullSink: columns=[] is the same run; the default keeps
+    # the whole time series (about 100 columns at 1 Hz)
+    for label, cols in (("summary only (columns=[])", []), ("with the time series", None)):
+        evtms.run("B3", "wltc", columns=cols)  # warm-up
+        py, rust = [], []
+        for _ in range(a.repeat):
+            t0 = time.perf_counter()
+            r = evtms.run("B3", "wltc", columns=cols)
+            py.append(time.perf_counter() - t0)
+            rust.append(r.summary["wall_time_s"])
+        mp, mr = statistics.median(py), statistics.median(rust)
+        print(f"run B3 wltc, {label}: Python {mp * 1e3:.2f} ms median (min {min(py) * 1e3:.2f}); "
+              f"run_scenario's own wall_time_s inside it {mr * 1e3:.2f} ms median (min {min(rust) * 1e3:.2f}); "
+              "compare with `cargo bench -p evtms-study --bench coupled -- run_B3_wltc`")
 
     steps = []
     for _ in range(a.steps_repeat):
@@ -56,6 +59,8 @@ def main():
         ts = m.run_steps(cols, outputs=["time_s", "pump_power_w", "motor_body_max_c"])
         steps.append(time.perf_counter() - t0)
         assert len(ts) == ROWS
+    if not steps:
+        return
     print(f"run_steps B3 tms {ROWS} steps of 1 ms: {statistics.median(steps):.3f} s median "
           f"(min {min(steps):.3f} s), {min(steps) / ROWS * 1e6:.2f} µs a step; "
           "compare with `cargo bench -p evtms-py --bench run_steps`")

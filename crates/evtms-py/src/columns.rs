@@ -16,12 +16,20 @@ pub struct ColumnSink {
     keep: Vec<usize>,
     /// the kept values, one vector a column
     pub data: Vec<Vec<f64>>,
+    /// rows to make room for when the columns are known
+    capacity: usize,
 }
 
 impl ColumnSink {
     /// A sink keeping `wanted` (`None`: every column).
     pub fn new(wanted: Option<Vec<String>>) -> Self {
         Self { wanted, ..Self::default() }
+    }
+
+    /// The same, with room for `rows` rows in each kept column.
+    pub fn with_capacity(mut self, rows: usize) -> Self {
+        self.capacity = rows;
+        self
     }
 
     /// The wanted columns that the run does not have.
@@ -37,7 +45,7 @@ impl ColumnSink {
         self.keep =
             (0..columns.len()).filter(|&i| self.wanted.as_ref().is_none_or(|w| w.contains(&columns[i]))).collect();
         self.names = self.keep.iter().map(|&i| columns[i].clone()).collect();
-        self.data = vec![Vec::new(); self.keep.len()];
+        self.data = (0..self.keep.len()).map(|_| Vec::with_capacity(self.capacity)).collect();
     }
 
     /// Appends one row of all columns.
@@ -45,13 +53,6 @@ impl ColumnSink {
     pub fn push(&mut self, row: &[f64]) {
         for (c, &i) in self.data.iter_mut().zip(&self.keep) {
             c.push(row[i]);
-        }
-    }
-
-    /// Reserves room for `n` more rows.
-    pub fn reserve(&mut self, n: usize) {
-        for c in &mut self.data {
-            c.reserve(n);
         }
     }
 

@@ -7,6 +7,7 @@
 //! solve `RuntimeError`, both with the CLI's one-line message; long runs release the GIL
 //! and honour Ctrl-C.
 
+mod builtins;
 mod columns;
 mod conditions;
 mod errors;

@@ -10,8 +10,6 @@ use crate::interrupt;
 use evtms_core::system::{Observed, OutputSpec};
 use evtms_core::tms::coupled::Source;
 use evtms_core::units::kmh_to_ms;
-use evtms_io::layouts::load_layout;
-use evtms_io::vehicle::load_vehicle;
 use evtms_model::{FixedDriver, Scenario, StepStatus};
 use evtms_solve::FixedOptions;
 use pyo3::prelude::*;
@@ -94,10 +92,13 @@ impl Model {
             )));
         }
         let cond = conditions.to_run()?;
-        let layout = load_layout(&layout, conditions.components.as_deref()).map_err(errors::input)?.layout;
+        let layout = crate::builtins::layout(&layout, conditions.components.as_deref()).map_err(errors::input)?;
         let (source, vehicle) = match part {
             "tms" => (Source::Held, None),
-            "full" => (Source::DriveHeld, Some(load_vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?)),
+            "full" => (
+                Source::DriveHeld,
+                Some(crate::builtins::vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?),
+            ),
             other => return Err(errors::value(format!("part {other}: must be tms or full"))),
         };
         let s = Scenario::new(layout, vehicle, source, "python", cond)
@@ -220,13 +221,12 @@ impl Model {
             cols.push((i, c));
         }
         let rows = rows.unwrap_or(0);
-        let mut sink = ColumnSink::new(outputs);
+        let mut sink = ColumnSink::new(outputs).with_capacity(rows);
         sink.select(&self.output_names());
         let missing = sink.missing();
         if !missing.is_empty() {
             return Err(errors::value(format!("outputs: the model has no output {}", missing.join(", "))));
         }
-        sink.reserve(rows);
         py.detach(|| -> PyResult<()> {
             let mut since_check = 0u64;
             for r in 0..rows {

@@ -11,7 +11,6 @@ use evtms_core::units::c_to_k;
 use evtms_io::cycles::{BUILTIN_CYCLES, builtin_cycle, load_cycle};
 use evtms_io::layouts::{builtin_layout_names, load_layout};
 use evtms_io::tms_inputs::load_tms_inputs;
-use evtms_io::vehicle::load_vehicle;
 use evtms_study::compare::{Recommendation, compare as compare_layouts, recommend, table3_csv, table3_markdown};
 use evtms_study::drive::{DriveOptions, run_drive};
 use evtms_study::hydraulics::operating_point;
@@ -42,12 +41,12 @@ pub fn run(
     columns: Option<Vec<String>>,
 ) -> PyResult<RunOut> {
     let cond = conditions.to_run()?;
-    let layout = load_layout(&layout, conditions.components.as_deref()).map_err(errors::input)?.layout;
+    let layout = crate::builtins::layout(&layout, conditions.components.as_deref()).map_err(errors::input)?;
     let heat = heat_input_names(&layout);
     let scenario = match (cycle, inputs) {
         (Some(c), None) => {
-            let cycle = load_cycle(&c).map_err(errors::input)?;
-            let vehicle = load_vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
+            let cycle = crate::builtins::cycle(&c).map_err(errors::input)?;
+            let vehicle = crate::builtins::vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
             let name = cycle.name().to_string();
             Scenario::new(layout, Some(vehicle), Source::Cycle(cycle), name, cond)
         }
@@ -58,8 +57,10 @@ pub fn run(
         _ => return Err(errors::value("give cycle= (a name or a CSV file) or inputs= (a CSV file), not both")),
     }
     .map_err(errors::scenario)?;
+    let (t0, t_end) = scenario.span().unwrap_or((0.0, 0.0));
+    let rows = check_rows(t_end - t0, cond.sample_hz, columns.as_ref().is_none_or(|c| !c.is_empty()))?;
     let (summary, sink) = interrupt::run(py, move || {
-        let mut sink = ColumnSink::new(columns);
+        let mut sink = ColumnSink::new(columns).with_capacity(rows);
         run_scenario(&scenario, &mut sink).map(|r| (r.summary, sink))
     })?
     .map_err(|e| errors::runtime(&e))?;
@@ -69,6 +70,20 @@ pub fn run(
     }
     let (names, data) = sink.into_py(py)?;
     Ok((json(&summary)?, names, data))
+}
+
+/// The rows of a time series kept in memory, within the limit of `--out` (`MAX_OUTPUT_ROWS`,
+/// docs/limits.md) when any column is kept; the room made up front is capped.
+fn check_rows(duration_s: f64, sample_hz: f64, kept: bool) -> PyResult<usize> {
+    use evtms_io::limits::MAX_OUTPUT_ROWS;
+    let rows = duration_s * sample_hz;
+    if kept && rows > MAX_OUTPUT_ROWS {
+        return Err(errors::value(format!(
+            "sample_hz {sample_hz}: {duration_s:.0} s at {sample_hz} Hz gives more than {MAX_OUTPUT_ROWS:.0} rows of \
+             time series (the limit, docs/limits.md); lower sample_hz or keep no columns (columns=[])"
+        )));
+    }
+    Ok(if kept { (rows.ceil() as usize + 2).min(1 << 20) } else { 0 })
 }
 
 #[derive(Serialize)]
@@ -114,11 +129,11 @@ pub fn compare(
     let layouts = load_all(
         &layouts,
         "layouts",
-        |s| Ok(load_layout(s, comp).map_err(errors::input)?.layout),
+        |s| crate::builtins::layout(s, comp).map_err(errors::input),
         |l| l.name.as_str(),
     )?;
-    let cycles = load_all(&cycles, "cycles", |s| load_cycle(s).map_err(errors::input), |c| c.name())?;
-    let vehicle = load_vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
+    let cycles = load_all(&cycles, "cycles", |s| crate::builtins::cycle(s).map_err(errors::input), |c| c.name())?;
+    let vehicle = crate::builtins::vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
     let runs = interrupt::run(py, move || compare_layouts(&layouts, &cycles, &vehicle, &cond, |_| {}))?
         .map_err(|e| errors::runtime(&e))?;
     let rec = recommend(&runs);
@@ -146,7 +161,7 @@ pub fn hydraulics(
             evtms_io::error::num(coolant_temp_c)
         )));
     }
-    let layout = load_layout(&layout, components.as_deref()).map_err(errors::input)?.layout;
+    let layout = crate::builtins::layout(&layout, components.as_deref()).map_err(errors::input)?;
     let (summary, _) =
         py.detach(move || operating_point(&layout, c_to_k(coolant_temp_c))).map_err(|e| errors::runtime(&e))?;
     json(&summary)
@@ -159,11 +174,12 @@ pub fn drive(py: Python<'_>, cycle: String, vehicle: Option<PathBuf>, sample_hz:
     if !(sample_hz.is_finite() && sample_hz > 0.0 && sample_hz <= 1000.0) {
         return Err(errors::value(format!("sample_hz {}: must be in (0, 1000]", evtms_io::error::num(sample_hz))));
     }
-    let cycle = load_cycle(&cycle).map_err(errors::input)?;
-    let vehicle = load_vehicle(vehicle.as_deref()).map_err(errors::input)?;
+    let cycle = crate::builtins::cycle(&cycle).map_err(errors::input)?;
+    let vehicle = crate::builtins::vehicle(vehicle.as_deref()).map_err(errors::input)?;
     let opts = DriveOptions { sample_hz, ..DriveOptions::default() };
+    let rows = check_rows(cycle.t_end() - cycle.t_start(), sample_hz, true)?;
     let (summary, sink) = interrupt::run(py, move || {
-        let mut sink = ColumnSink::new(None);
+        let mut sink = ColumnSink::new(None).with_capacity(rows);
         run_drive(&vehicle, &cycle, &opts, &mut sink).map(|r| (r.summary, sink))
     })?
     .map_err(|e| errors::runtime(&e))?;

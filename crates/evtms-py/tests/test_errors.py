@@ -86,3 +86,13 @@ def test_run_steps_checks_the_whole_table_first():
 def test_unknown_keyword_is_a_type_error():
     with pytest.raises(TypeError):
         evtms.run(layout="B3", cycle="wltc", ambient=45)
+
+
+def test_time_series_rows_have_the_cli_limit(tmp_path):
+    # in memory at the most the rows --out writes (10 million), checked before the run
+    p = tmp_path / "long.csv"
+    p.write_text("time_s,speed_kmh\n0,0\n150000,0\n")
+    with pytest.raises(ValueError, match=r"^sample_hz 100: 150000 s at 100 Hz gives more than 10000000 rows"):
+        evtms.run(layout="B3", cycle=p, sample_hz=100.0)
+    with pytest.raises(ValueError, match=r"^sample_hz 100: 150000 s at 100 Hz gives more than 10000000 rows"):
+        evtms.drive(p, sample_hz=100.0)

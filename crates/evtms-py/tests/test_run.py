@@ -64,6 +64,10 @@ def test_timeseries_columns_units_and_length(cli, tmp_path):
 def test_timeseries_column_selection():
     r = evtms.run(layout="A1", cycle="wltc", columns=["time_s", "pump_power_w"])
     assert r.timeseries.columns == ["time_s", "pump_power_w"]
+    # no columns: the summary alone, the same
+    r0 = evtms.run(layout="A1", cycle="wltc", columns=[])
+    assert r0.timeseries.columns == [] and len(r0.timeseries) == 0
+    assert without_measured(r0.summary) == without_measured(r.summary)
     with pytest.raises(ValueError, match="no column nonsense_w"):
         evtms.run(layout="A1", cycle="wltc", columns=["nonsense_w"])
 
