@@ -68,7 +68,8 @@ def test_model_stepping_equals_the_fmu(fmu_tms, tmp_path):
     finally:
         fmu.terminate()
         fmu.freeInstance()
-    assert worst <= 1e-12, f"largest relative difference to the FMU: {worst:.3e}"
+    # the same driver, built from the same scenario, stepped the same way: bit for bit
+    assert worst == 0.0, f"largest relative difference to the FMU over {len(outs)} outputs: {worst:.3e}"
 
 
 def test_run_steps_equals_step_by_step():
