@@ -32,15 +32,38 @@ def fmu_tms(cli, tmp_path_factory):
     return out
 
 
+@pytest.fixture(scope="module")
+def fmu_full(cli, tmp_path_factory):
+    pytest.importorskip("fmpy")
+    out = tmp_path_factory.mktemp("fmu") / "B3_full.fmu"
+    code, _, err = cli("fmu", "--layout", "B3", "--part", "full", "--drive-input", "torque", "--fmi", "2",
+                       "--step-ms", "1", "-o", out)
+    assert code == 0, err
+    return out
+
+
+def torques(m, k):
+    """Motor torques that change every 100 ms: the car pulls away and cruises."""
+    t = 0.1 * (k // 100)
+    return {n: 120.0 + 60.0 * math.sin(t + i) for i, n in enumerate(x for x in m.input_names if "torque" in x)}
+
+
 def test_model_stepping_equals_the_fmu(fmu_tms, tmp_path):
+    assert_equals_fmu(fmu_tms, tmp_path, evtms.Model(layout="B3", part="tms", step_ms=1), profile)
+
+
+def test_full_model_stepping_equals_the_fmu(fmu_full, tmp_path):
+    assert_equals_fmu(fmu_full, tmp_path, evtms.Model(layout="B3", part="full", step_ms=1), torques)
+
+
+def assert_equals_fmu(path, tmp_path, m, inputs):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
-    md = read_model_description(str(fmu_tms))
+    md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu_tms), str(tmp_path / "x")),
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "x")),
                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="py")
-    m = evtms.Model(layout="B3", part="tms", step_ms=1)
     # every input of the model is one of the FMU's, every FMU output one of the model's
     assert set(m.input_names) <= set(vr)
     outs = [v.name for v in md.modelVariables if v.causality == "output" and v.name in m.output_names]
@@ -53,7 +76,7 @@ def test_model_stepping_equals_the_fmu(fmu_tms, tmp_path):
     worst = 0.0
     try:
         for k in range(3000):
-            u = profile(m, k)
+            u = inputs(m, k)
             m.set_inputs(u)
             fmu.setReal([vr[n] for n in u], list(u.values()))
             m.step(1)
