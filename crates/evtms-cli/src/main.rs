@@ -48,6 +48,8 @@ enum Command {
     Rt(cmd::rt::Args),
     /// Split software-in-the-loop: drive and TMS as two processes over UDP, against the monolithic model
     Sil(cmd::sil::Args),
+    /// Parameter sweeps on all cores, sharded for Slurm, merged and plotted
+    Sweep(cmd::sweep::Args),
     /// Build a co-simulation FMU (FMI 2.0 or 3.0) of a layout's TMS
     Fmu(cmd::fmu::Args),
     /// One node of `evtms sil` (started by it)
@@ -91,6 +93,7 @@ fn main() -> ExitCode {
         Command::Rt(a) => cmd::rt::run(a),
         Command::Sil(a) => cmd::sil::run(a),
         Command::Fmu(a) => cmd::fmu::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::SilNode(a) => cmd::sil::run_node(a),
         Command::Compare(a) => cmd::compare::run(a),
         Command::Drive(a) => cmd::drive::run(a),

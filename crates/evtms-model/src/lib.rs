@@ -15,6 +15,7 @@
 pub mod build;
 pub mod conditions;
 pub mod driver;
+pub mod overrides;
 pub mod scenario;
 pub mod steady;
 

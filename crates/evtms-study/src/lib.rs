@@ -8,6 +8,7 @@
 //! - [`run`]: the coupled drive, coolant and thermal model of a layout over a cycle (`evtms run`).
 //! - [`compare`]: every layout over every cycle, the paper's Table 3 and a recommendation
 //!   (`evtms compare`).
+//! - [`sweep`]: parameter sweeps over dotted keys, sharded and merged (`evtms sweep`).
 
 pub mod compare;
 pub mod diagram;
@@ -16,3 +17,4 @@ pub mod fit;
 pub mod hydraulics;
 pub mod run;
 pub mod stats_sink;
+pub mod sweep;

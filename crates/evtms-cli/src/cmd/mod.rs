@@ -12,3 +12,4 @@ pub mod maps;
 pub mod rt;
 pub mod run;
 pub mod sil;
+pub mod sweep;

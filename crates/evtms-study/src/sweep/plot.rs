@@ -1,0 +1,184 @@
+//! Sweep figures (PNG + SVG): the scatter of two outputs with feasible and infeasible runs
+//! marked and the Pareto front of the feasible ones (both minimised), and one response curve
+//! per numeric varied key (the mean of each output at each value of the key).
+
+use evtms_io::plot::{Panel, Series, line_panels};
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Default x output of the scatter: mean pump power \[W\].
+pub const DEFAULT_X: &str = "pump_power_mean_w";
+/// Default y output of the scatter: warmest motor \[°C\].
+pub const DEFAULT_Y: &str = "motor_temp_max_c";
+/// Most points drawn (a larger table is thinned evenly).
+pub const MAX_POINTS: usize = 200_000;
+
+static FONT: &[u8] = include_bytes!("../../../../resources/fonts/DejaVuSans.ttf");
+
+/// The columns a plot reads of a results table.
+struct Table {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    feasible: Vec<bool>,
+    varied: Vec<(String, Vec<f64>)>,
+}
+
+fn read(path: &Path, x: &str, y: &str) -> Result<Table, String> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let h: Vec<String> = r.headers().map_err(|e| e.to_string())?.iter().map(str::to_string).collect();
+    let col = |n: &str| {
+        h.iter()
+            .position(|c| c == n)
+            .ok_or_else(|| format!("{}: no column `{n}` (columns: {})", path.display(), h[1..].join(", ")))
+    };
+    let (ix, iy, ifz, ist) = (col(x)?, col(y)?, col("feasible")?, col("status")?);
+    let first_fig = col("layout")?;
+    let mut t = Table { x: vec![], y: vec![], feasible: vec![], varied: vec![] };
+    t.varied = h[1..first_fig].iter().map(|k| (k.clone(), vec![])).collect();
+    let mut numeric = vec![true; t.varied.len()];
+    let n_rows = r.records().count();
+    let mut r = csv::Reader::from_path(path).map_err(|e| e.to_string())?;
+    let every = n_rows.div_ceil(MAX_POINTS).max(1);
+    for (k, rec) in r.records().enumerate() {
+        let rec = rec.map_err(|e| e.to_string())?;
+        if k % every != 0 || rec.get(ist) != Some("ok") {
+            continue;
+        }
+        let num = |i: usize| rec.get(i).and_then(|s| s.parse::<f64>().ok()).unwrap_or(f64::NAN);
+        t.x.push(num(ix));
+        t.y.push(num(iy));
+        t.feasible.push(rec.get(ifz) == Some("true"));
+        for (j, (_, v)) in t.varied.iter_mut().enumerate() {
+            let x = num(1 + j);
+            numeric[j] &= !x.is_nan();
+            v.push(x);
+        }
+    }
+    let mut j = 0;
+    t.varied.retain(|_| {
+        j += 1;
+        numeric[j - 1]
+    });
+    Ok(t)
+}
+
+/// The Pareto front of points (both coordinates minimised), sorted by x.
+pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p: Vec<(f64, f64)> = points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut front: Vec<(f64, f64)> = Vec::new();
+    for q in p {
+        if front.last().is_none_or(|l| q.1 < l.1) {
+            front.push(q);
+        }
+    }
+    front
+}
+
+fn span(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) =
+        v.filter(|x| x.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = if hi - lo < 1e-9 { 1.0 } else { 0.05 * (hi - lo) };
+    (lo - pad, hi + pad)
+}
+
+fn scatter<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    t: &Table,
+    xl: &str,
+    yl: &str,
+    title: &str,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let (x0, x1) = span(t.x.iter().copied());
+    let (y0, y1) = span(t.y.iter().copied());
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart.configure_mesh().x_desc(xl).y_desc(yl).label_style(("sans-serif", 13)).draw().map_err(e)?;
+    let pts =
+        |f: bool| t.x.iter().zip(&t.y).zip(&t.feasible).filter(move |(_, ok)| **ok == f).map(|((x, y), _)| (*x, *y));
+    let blue = RGBColor(31, 119, 180);
+    let red = RGBColor(214, 39, 40);
+    chart
+        .draw_series(pts(true).map(|p| Circle::new(p, 3, blue.filled())))
+        .map_err(e)?
+        .label("feasible")
+        .legend(move |(x, y)| Circle::new((x + 6, y), 3, blue.filled()));
+    chart
+        .draw_series(pts(false).map(|p| Cross::new(p, 4, red.stroke_width(2))))
+        .map_err(e)?
+        .label("infeasible (minimum flow not kept)")
+        .legend(move |(x, y)| Cross::new((x + 6, y), 4, red.stroke_width(2)));
+    let front = pareto_front(&pts(true).collect::<Vec<_>>());
+    chart
+        .draw_series(LineSeries::new(front, BLACK.stroke_width(2)))
+        .map_err(e)?
+        .label("Pareto front (feasible)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 12))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Writes the figures of the sweep in `dir` (from `dir/results.csv`): `pareto.{png,svg}` of
+/// outputs `x` and `y`, and `response_KEY.{png,svg}` per numeric varied key. Returns the
+/// files written.
+pub fn plot_sweep(dir: &Path, x: &str, y: &str) -> Result<Vec<PathBuf>, String> {
+    let t = read(&dir.join("results.csv"), x, y)?;
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let title = format!("evtms sweep: {} runs", t.x.len());
+    let mut out = Vec::new();
+    let size = (900, 640);
+    for ext in ["png", "svg"] {
+        let fin = dir.join(format!("pareto.{ext}"));
+        let tmp = dir.join(format!("pareto.partial.{ext}"));
+        if ext == "png" {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            scatter(&root, &t, x, y, &title)?;
+            root.present().map_err(|e| e.to_string())?;
+        } else {
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
+            scatter(&root, &t, x, y, &title)?;
+            root.present().map_err(|e| e.to_string())?;
+        }
+        std::fs::rename(&tmp, &fin).map_err(|e| format!("{}: {e}", fin.display()))?;
+        out.push(fin);
+    }
+    for (key, values) in &t.varied {
+        let mut by: BTreeMap<u64, (f64, f64, f64, usize)> = BTreeMap::new();
+        for ((v, a), b) in values.iter().zip(&t.x).zip(&t.y) {
+            // order the key's values by their bits' total order (finite numbers)
+            let e = by.entry(v.to_bits() ^ if *v < 0.0 { u64::MAX } else { 1 << 63 }).or_insert((*v, 0.0, 0.0, 0));
+            e.1 += a;
+            e.2 += b;
+            e.3 += 1;
+        }
+        let xs: Vec<f64> = by.values().map(|e| e.0).collect();
+        let mean = |i: usize| by.values().map(|e| if i == 1 { e.1 } else { e.2 } / e.3 as f64).collect::<Vec<_>>();
+        let panels = [
+            Panel { y_label: x.to_string(), series: vec![Series { name: String::new(), x: xs.clone(), y: mean(1) }] },
+            Panel { y_label: y.to_string(), series: vec![Series { name: String::new(), x: xs.clone(), y: mean(2) }] },
+        ];
+        let stem = dir.join(format!("response_{}", key.replace(['.', '/', ' '], "_")));
+        let files = line_panels(&stem, &format!("response to {key} (mean over the other keys)"), key, &panels)
+            .map_err(|e| e.to_string())?;
+        out.extend(files);
+    }
+    Ok(out)
+}
