@@ -38,8 +38,13 @@ if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
 fi
 
 mkdir -p "$dir/state" "$dir/spool" "$dir/munge"
+chmod 755 "$dir"
 chown munge:munge "$dir/munge"
 chmod 700 "$dir/munge"
+if ! runuser -u munge -- test -w "$dir/munge"; then
+    echo "slurm_local.sh: user munge cannot reach $dir/munge: make the folders above it traversable (chmod o+x)" >&2
+    exit 1
+fi
 # a key of its own, readable by munge only
 if [ ! -f "$dir/munge/munge.key" ]; then
     dd if=/dev/urandom of="$dir/munge/munge.key" bs=1024 count=1 status=none

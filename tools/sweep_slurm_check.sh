@@ -7,6 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 evtms=$(realpath "${1:-${CARGO_TARGET_DIR:-target}/release/evtms}")
 work=$(mktemp -d /tmp/evtms-slurm-check.XXXXXX)
+chmod 755 "$work" # munged runs as user munge and keeps its socket and log below
 cleanup() { bash tools/slurm_local.sh stop "$work/slurm" || true; }
 trap cleanup EXIT
 
@@ -26,7 +27,8 @@ key = "conditions.ambient_c"
 values = [35.0, 45.0]
 PLAN
 
-eval "$(bash tools/slurm_local.sh start "$work/slurm")"
+conf=$(bash tools/slurm_local.sh start "$work/slurm")
+eval "$conf"
 "$evtms" sweep slurm "$work/plan.toml" --out "$work/cluster" --tasks 4 --time 00:05:00
 bash "$work/cluster/submit.sh"
 for _ in $(seq 600); do

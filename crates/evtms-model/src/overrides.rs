@@ -98,6 +98,7 @@ fn set_param(
     match (spec.kind, v) {
         (ParamKind::Number { .. }, _) => {
             let x = number(key, v)?;
+            spec.kind.check(x).map_err(|m| err(key, m))?;
             set.set_number(spec, x).map_err(|e| err(key, e.message))
         }
         (ParamKind::Bool, Value::Bool(b)) => {

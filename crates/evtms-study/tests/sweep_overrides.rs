@@ -9,6 +9,11 @@ use std::path::PathBuf;
 
 /// A 240 s cycle file (WLTC's first minutes, enough to load the pumps and heat the motors).
 fn short_cycle() -> PathBuf {
+    static PATH: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    PATH.get_or_init(write_cycle).clone()
+}
+
+fn write_cycle() -> PathBuf {
     let dir = std::env::temp_dir().join(format!("evtms-sweep-ov-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("short.csv");

@@ -94,7 +94,10 @@ fn refused(text: &str) -> String {
     match parse(text) {
         Err(e) => e.to_string(),
         Ok(p) => {
-            let base = p.load_base().unwrap();
+            let base = match p.load_base() {
+                Ok(b) => b,
+                Err(e) => return e.to_string(),
+            };
             p.check(&base).expect_err("plan must be refused").to_string()
         }
     }
