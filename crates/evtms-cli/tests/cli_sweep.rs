@@ -87,8 +87,10 @@ fn each_row_equals_evtms_run_json() {
             let cell = get(&k);
             match x {
                 serde_json::Value::Number(n) => {
+                    // both texts through the same parser (serde_json's is not exact to the last
+                    // bit, but the same text gives the same bits)
                     let a = n.as_f64().unwrap();
-                    let b: f64 = cell.parse().unwrap_or_else(|_| panic!("{k} = `{cell}`"));
+                    let b: f64 = serde_json::from_str(cell).unwrap_or_else(|_| panic!("{k} = `{cell}`"));
                     assert_eq!(a.to_bits(), b.to_bits(), "{k}: run --json {a}, sweep {b}");
                 }
                 serde_json::Value::Null => assert_eq!(cell, "", "{k}"),
