@@ -240,6 +240,11 @@ fn dry_run_slurm_scripts_and_plots() {
     ] {
         assert!(out.join(f).metadata().map(|m| m.len() > 1000).unwrap_or(false), "{f}");
     }
+    // one response curve per varied key, none for the figures
+    let responses = std::fs::read_dir(&out)
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("response_"));
+    assert_eq!(responses.count(), 4);
     let bad = evtms(&["sweep", "plot", out.to_str().unwrap(), "--x", "nothing_w"]);
     assert_usage_error(&bad, &["no column `nothing_w`"]);
 }

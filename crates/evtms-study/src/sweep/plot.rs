@@ -24,7 +24,7 @@ struct Table {
     varied: Vec<(String, Vec<f64>)>,
 }
 
-fn read(path: &Path, x: &str, y: &str) -> Result<Table, String> {
+fn read(path: &Path, x: &str, y: &str, varied: &[String]) -> Result<Table, String> {
     let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let h: Vec<String> = r.headers().map_err(|e| e.to_string())?.iter().map(str::to_string).collect();
     let col = |n: &str| {
@@ -33,9 +33,9 @@ fn read(path: &Path, x: &str, y: &str) -> Result<Table, String> {
             .ok_or_else(|| format!("{}: no column `{n}` (columns: {})", path.display(), h[1..].join(", ")))
     };
     let (ix, iy, ifz, ist) = (col(x)?, col(y)?, col("feasible")?, col("status")?);
-    let first_fig = col("layout")?;
+    let iv = varied.iter().map(|k| col(k)).collect::<Result<Vec<_>, _>>()?;
     let mut t = Table { x: vec![], y: vec![], feasible: vec![], varied: vec![] };
-    t.varied = h[1..first_fig].iter().map(|k| (k.clone(), vec![])).collect();
+    t.varied = varied.iter().map(|k| (k.clone(), vec![])).collect();
     let mut numeric = vec![true; t.varied.len()];
     let n_rows = r.records().count();
     let mut r = csv::Reader::from_path(path).map_err(|e| e.to_string())?;
@@ -50,7 +50,7 @@ fn read(path: &Path, x: &str, y: &str) -> Result<Table, String> {
         t.y.push(num(iy));
         t.feasible.push(rec.get(ifz) == Some("true"));
         for (j, (_, v)) in t.varied.iter_mut().enumerate() {
-            let x = num(1 + j);
+            let x = num(iv[j]);
             numeric[j] &= !x.is_nan();
             v.push(x);
         }
@@ -140,7 +140,13 @@ fn scatter<DB: DrawingBackend>(
 /// outputs `x` and `y`, and `response_KEY.{png,svg}` per numeric varied key. Returns the
 /// files written.
 pub fn plot_sweep(dir: &Path, x: &str, y: &str) -> Result<Vec<PathBuf>, String> {
-    let t = read(&dir.join("results.csv"), x, y)?;
+    // the varied keys: the plan's, as the sweep stored it
+    let plan_path = dir.join("plan.toml");
+    let text = std::fs::read_to_string(&plan_path)
+        .map_err(|e| format!("{}: {e} (not a sweep folder)", plan_path.display()))?;
+    let plan = super::Plan::parse(&plan_path.display().to_string(), &text, dir).map_err(|e| e.to_string())?;
+    let varied: Vec<String> = plan.vary.iter().map(|v| v.key.clone()).collect();
+    let t = read(&dir.join("results.csv"), x, y, &varied)?;
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     let title = format!("evtms sweep: {} runs", t.x.len());
     let mut out = Vec::new();

@@ -423,7 +423,7 @@ pub fn run_sweep(plan: &Plan, base: &ScenarioFiles, dir: &Path, o: &SweepOptions
         return Err(e.into());
     }
     drop(journal);
-    let rows = finish(&[journal_path.clone()], &columns, dir)?;
+    let rows = finish(std::slice::from_ref(&journal_path), &columns, dir)?;
     let failed_total = count_failed(&journal_path)?;
     let wall = start.elapsed().as_secs_f64();
     state.complete = rows == shard_runs;
