@@ -4,7 +4,6 @@
 
 use evtms_io::plot::{Panel, Series, line_panels};
 use plotters::prelude::*;
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Default x output of the scatter: mean pump power \[W\].
@@ -136,6 +135,41 @@ fn scatter<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Most points of a response curve: a key with more distinct values (a sampled one) is
+/// shown as the means over this many equally wide bins of its range.
+pub const RESPONSE_BINS: usize = 16;
+
+/// The response of outputs `a` and `b` to key values `k`: at each distinct value (or bin of
+/// values), the mean key value and the mean of each output.
+pub fn response(k: &[f64], a: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut distinct: Vec<f64> = k.iter().copied().filter(|x| x.is_finite()).collect();
+    distinct.sort_by(f64::total_cmp);
+    distinct.dedup();
+    let (lo, hi) = (distinct.first().copied().unwrap_or(0.0), distinct.last().copied().unwrap_or(0.0));
+    let binned = distinct.len() > RESPONSE_BINS;
+    let slot = |x: f64| {
+        if binned {
+            (((x - lo) / (hi - lo) * RESPONSE_BINS as f64) as usize).min(RESPONSE_BINS - 1)
+        } else {
+            distinct.partition_point(|d| *d < x)
+        }
+    };
+    let n = if binned { RESPONSE_BINS } else { distinct.len() };
+    let mut sums = vec![(0.0, 0.0, 0.0, 0usize); n];
+    for ((x, p), q) in k.iter().zip(a).zip(b) {
+        if x.is_finite() {
+            let s = &mut sums[slot(*x)];
+            s.0 += x;
+            s.1 += p;
+            s.2 += q;
+            s.3 += 1;
+        }
+    }
+    let kept = sums.iter().filter(|s| s.3 > 0);
+    let m = |f: fn(&(f64, f64, f64, usize)) -> f64| kept.clone().map(|s| f(s) / s.3 as f64).collect();
+    (m(|s| s.0), m(|s| s.1), m(|s| s.2))
+}
+
 /// Writes the figures of the sweep in `dir` (from `dir/results.csv`): `pareto.{png,svg}` of
 /// outputs `x` and `y`, and `response_KEY.{png,svg}` per numeric varied key. Returns the
 /// files written.
@@ -167,22 +201,13 @@ pub fn plot_sweep(dir: &Path, x: &str, y: &str) -> Result<Vec<PathBuf>, String> 
         out.push(fin);
     }
     for (key, values) in &t.varied {
-        let mut by: BTreeMap<u64, (f64, f64, f64, usize)> = BTreeMap::new();
-        for ((v, a), b) in values.iter().zip(&t.x).zip(&t.y) {
-            // order the key's values by their bits' total order (finite numbers)
-            let e = by.entry(v.to_bits() ^ if *v < 0.0 { u64::MAX } else { 1 << 63 }).or_insert((*v, 0.0, 0.0, 0));
-            e.1 += a;
-            e.2 += b;
-            e.3 += 1;
-        }
-        let xs: Vec<f64> = by.values().map(|e| e.0).collect();
-        let mean = |i: usize| by.values().map(|e| if i == 1 { e.1 } else { e.2 } / e.3 as f64).collect::<Vec<_>>();
+        let (xs, mx, my) = response(values, &t.x, &t.y);
         let panels = [
-            Panel { y_label: x.to_string(), series: vec![Series { name: String::new(), x: xs.clone(), y: mean(1) }] },
-            Panel { y_label: y.to_string(), series: vec![Series { name: String::new(), x: xs.clone(), y: mean(2) }] },
+            Panel { y_label: x.to_string(), series: vec![Series { name: String::new(), x: xs.clone(), y: mx }] },
+            Panel { y_label: y.to_string(), series: vec![Series { name: String::new(), x: xs, y: my }] },
         ];
         let stem = dir.join(format!("response_{}", key.replace(['.', '/', ' '], "_")));
-        let files = line_panels(&stem, &format!("response to {key} (mean over the other keys)"), key, &panels)
+        let files = line_panels(&stem, &format!("response to {key} (means over the other keys)"), key, &panels)
             .map_err(|e| e.to_string())?;
         out.extend(files);
     }
