@@ -21,7 +21,7 @@
 
 use crate::conditions::RunConditions;
 use crate::scenario::Scenario;
-use evtms_core::circuit::{Layout, Library};
+use evtms_core::circuit::{Layout, Library, NamedElement};
 use evtms_core::component::{Entries, ParamKind, ParamSpec, ParamValue, params::find_spec};
 use evtms_core::tms::coupled::Source;
 use evtms_io::vehicle::{VehicleConfig, parse_vehicle};
@@ -124,12 +124,18 @@ fn settable(specs: &[ParamSpec]) -> String {
         .join(", ")
 }
 
-/// Rebuilds every element of `layout` from `library` and checks the layout again.
-fn rebuild(layout: &Layout, library: Arc<Library>, key: &str) -> Result<Layout, OverrideError> {
+/// Rebuilds the elements of `layout` that `changed` selects from `library` (an element is
+/// built from its own parameters and its type's entry alone) and checks the layout again.
+fn rebuild(
+    layout: &Layout,
+    library: Arc<Library>,
+    key: &str,
+    changed: impl Fn(&NamedElement) -> bool,
+) -> Result<Layout, OverrideError> {
     let branches: Vec<String> = layout.branches.iter().map(|b| b.name.clone()).collect();
     let mut out = layout.clone();
     for b in &mut out.branches {
-        for e in &mut b.elements {
+        for e in b.elements.iter_mut().filter(|e| changed(e)) {
             e.component = library
                 .build(&e.kind, e.entry.as_deref(), &e.params, &e.name, &branches)
                 .map_err(|x| err(key, format!("element `{}`: {x}", e.name)))?;
@@ -194,7 +200,9 @@ impl Scenario {
         };
         set_param(key, set, spec, value)?;
         ty.check_entry(set).map_err(|e| err(key, e.to_string()))?;
-        self.layout = rebuild(&self.layout, Arc::new(new), key)?;
+        let kind = ty.name();
+        let uses = |e: &NamedElement| e.kind == kind && (entry.is_empty() || e.entry.as_deref() == Some(entry));
+        self.layout = rebuild(&self.layout, Arc::new(new), key, uses)?;
         Ok(())
     }
 
@@ -223,7 +231,7 @@ impl Scenario {
             ));
         };
         set_param(key, &mut e.params, spec, value)?;
-        self.layout = rebuild(&layout, self.layout.library.clone(), key)?;
+        self.layout = rebuild(&layout, self.layout.library.clone(), key, |e| e.name == name)?;
         Ok(())
     }
 }
