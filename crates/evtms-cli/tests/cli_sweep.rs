@@ -248,3 +248,44 @@ fn dry_run_slurm_scripts_and_plots() {
     let bad = evtms(&["sweep", "plot", out.to_str().unwrap(), "--x", "nothing_w"]);
     assert_usage_error(&bad, &["no column `nothing_w`"]);
 }
+
+#[test]
+fn rank_gives_the_recommendation_its_confidence_and_what_flips_it() {
+    let d = tmp_dir("sweep-rank");
+    cycle_csv(&d);
+    let plan = write(
+        &d,
+        "unc.toml",
+        "mode = \"sample\"\nsamples = 12\nseed = 5\n[base]\nlayout = \"B3\"\ncycle = \"short.csv\"\n\
+         [[vary]]\nkey = \"layout\"\nvalues = [\"A1\", \"B3\"]\ncross = true\n\
+         [[vary]]\nkey = \"components.pump.ecp65.efficiency.fixed_loss_w\"\ndistribution = \"uniform\"\nlow = 0.3\nhigh = 6.0\n\
+         [[vary]]\nkey = \"conditions.ambient_c\"\nrange = [40.0, 41.0]\n",
+    );
+    let out = d.join("out");
+    ok(&evtms(&["sweep", &plan, "--out", out.to_str().unwrap()]));
+    let msg = ok(&evtms(&["sweep", "rank", out.to_str().unwrap()]));
+    assert!(msg.contains("over 12 samples"), "{msg}");
+    let u: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("uncertainty.json")).unwrap()).unwrap();
+    let opts = u["options"].as_array().unwrap();
+    let p: f64 = opts.iter().map(|o| o["p_best"].as_f64().unwrap()).sum();
+    assert!((p - 1.0).abs() < 1e-12, "every sample has one best option: {p}");
+    for o in opts {
+        let r: f64 = o["rank_p"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).sum();
+        assert!((r - 1.0).abs() < 1e-12);
+    }
+    let conf = u["confidence"].as_f64().unwrap();
+    assert!((0.5..=1.0).contains(&conf), "{conf}");
+    // B3 runs four pumps, A1 two: a pump's fixed loss moves the answer, the 1 K of ambient hardly
+    let f = &u["flipped_by"][0];
+    assert_eq!(f["key"], "components.pump.ecp65.efficiency.fixed_loss_w", "{u}");
+    let (lo, hi) = (f["p_win_low"].as_f64().unwrap(), f["p_win_high"].as_f64().unwrap());
+    if u["recommendation"] == "A1" {
+        assert!(hi >= lo, "A1 wins more often with lossier pumps: {lo} vs {hi}");
+    } else {
+        assert!(lo >= hi, "B3 wins more often with less lossy pumps: {lo} vs {hi}");
+    }
+    for f in ["rank_probability.png", "rank_probability.svg", "tornado.png", "tornado.svg"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}

@@ -149,3 +149,23 @@ fn plan_problems_are_refused_naming_the_line() {
     ));
     assert!(m.contains("unknown element `h_FL_to_motor`"), "{m}");
 }
+
+#[test]
+fn a_crossed_key_runs_every_value_with_every_sample() {
+    let p = parse(&format!(
+        "mode = \"sample\"\nsamples = 5\nseed = 1\n{BASE}\
+         [[vary]]\nkey = \"layout\"\nvalues = [\"A1\", \"B3\", \"B1\"]\ncross = true\n\
+         [[vary]]\nkey = \"conditions.ambient_c\"\nrange = [20.0, 40.0]\n"
+    ))
+    .unwrap();
+    assert_eq!(p.runs(), 15);
+    for s in 0..5 {
+        let runs: Vec<Vec<Value>> = (0..3).map(|c| p.point(s * 3 + c)).collect();
+        assert!(runs.iter().all(|r| r[1] == runs[0][1]), "one sample, the same ambient");
+        let layouts: Vec<&Value> = runs.iter().map(|r| &r[0]).collect();
+        assert_eq!(layouts, [&Value::Text("A1".into()), &Value::Text("B3".into()), &Value::Text("B1".into())]);
+        assert!((0..3).all(|c| p.sample_of(s * 3 + c) == s));
+    }
+    let m = parse(&format!("{BASE}[[vary]]\nkey = \"layout\"\nvalues = [\"A1\"]\ncross = true\n")).unwrap_err();
+    assert!(m.to_string().contains("cross = true"), "{m}");
+}

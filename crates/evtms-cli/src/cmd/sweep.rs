@@ -4,6 +4,7 @@
 use crate::UsageError;
 use anyhow::Result;
 use evtms_study::sweep::plot::{DEFAULT_X, DEFAULT_Y, plot_sweep};
+use evtms_study::sweep::rank::{rank, write_rank};
 use evtms_study::sweep::slurm::SlurmJob;
 use evtms_study::sweep::{Plan, Shard, SweepError, SweepOptions, merge, run_sweep};
 use std::path::{Path, PathBuf};
@@ -82,6 +83,17 @@ enum Sub {
         #[arg(long, default_value = DEFAULT_Y)]
         y: String,
     },
+    /// The recommendation with its confidence: over the samples of a sweep with a crossed key
+    /// (`layout`, cross = true), each option's probability of being the best feasible one, its
+    /// rank distribution, the parameters that flip the winner (uncertainty.json and plots)
+    Rank {
+        /// The sweep folder
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+        /// The figure to minimise among feasible runs
+        #[arg(long, default_value = DEFAULT_X)]
+        by: String,
+    },
 }
 
 fn sweep_error(e: SweepError) -> anyhow::Error {
@@ -107,6 +119,31 @@ pub fn run(a: Args) -> Result<()> {
         }
         Some(Sub::Plot { dir, x, y }) => {
             let files = plot_sweep(&dir, &x, &y).map_err(UsageError)?;
+            outln!("wrote {}", names(&files));
+            Ok(())
+        }
+        Some(Sub::Rank { dir, by }) => {
+            let u = rank(&dir, &by).map_err(UsageError)?;
+            let files = write_rank(&dir, &u).map_err(UsageError)?;
+            outln!(
+                "{} over {} samples: {} is the best feasible option with probability {:.3}",
+                u.options_key,
+                u.samples,
+                u.recommendation,
+                u.confidence
+            );
+            for o in &u.options {
+                outln!("  {:10} best {:.3}, feasible {:.3}", o.option, o.p_best, o.p_feasible);
+            }
+            if let Some(f) = u.flipped_by.first() {
+                outln!(
+                    "  flipped most by {}: {} wins {:.3} below its median, {:.3} above",
+                    f.key,
+                    u.recommendation,
+                    f.p_win_low,
+                    f.p_win_high
+                );
+            }
             outln!("wrote {}", names(&files));
             Ok(())
         }

@@ -8,6 +8,7 @@ pub mod journal;
 pub mod parquet_out;
 pub mod plan;
 pub mod plot;
+pub mod rank;
 pub mod runner;
 pub mod sample;
 pub mod slurm;

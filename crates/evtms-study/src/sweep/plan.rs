@@ -83,6 +83,8 @@ struct VaryToml {
     sd: Option<f64>,
     median: Option<f64>,
     sigma: Option<f64>,
+    #[serde(default)]
+    cross: bool,
 }
 
 /// How the plan's values combine into runs.
@@ -126,6 +128,9 @@ pub struct Vary {
     pub line: usize,
     /// what it takes
     pub levels: Levels,
+    /// sample mode: every value with every sample (the key is crossed with the design, not
+    /// sampled), as `layout` is to compare layouts under the same uncertain parameters
+    pub cross: bool,
 }
 
 impl Vary {
@@ -338,7 +343,10 @@ impl Plan {
             if !matches!(levels, Levels::Range { .. }) && v.steps.is_some() {
                 return Err(bad("`steps` belongs to a `range`".into()));
             }
-            vary.push(Vary { key: v.key.clone(), line, levels });
+            if v.cross && (mode == Mode::Grid || !matches!(levels, Levels::Values(_))) {
+                return Err(bad("`cross = true` takes `values` in mode = \"sample\"".into()));
+            }
+            vary.push(Vary { key: v.key.clone(), line, levels, cross: v.cross });
         }
         let design = match mode {
             Mode::Grid => {
@@ -351,7 +359,13 @@ impl Plan {
                 }
                 Vec::new()
             }
-            Mode::Sample { samples, seed } => latin_hypercube(samples as usize, vary.len(), seed),
+            Mode::Sample { samples, seed } => {
+                let crossed: u64 = vary.iter().filter(|v| v.cross).map(|v| v.count() as u64).product();
+                if samples.saturating_mul(crossed) > MAX_RUNS {
+                    return Err(InputError::new(origin, format!("samples × crossed values exceed {MAX_RUNS} runs")));
+                }
+                latin_hypercube(samples as usize, vary.len(), seed)
+            }
         };
         Ok(Self {
             origin: origin.to_string(),
@@ -368,7 +382,21 @@ impl Plan {
     pub fn runs(&self) -> u64 {
         match self.mode {
             Mode::Grid => self.vary.iter().map(|v| v.count() as u64).product(),
-            Mode::Sample { samples, .. } => samples,
+            Mode::Sample { samples, .. } => samples * self.crossed(),
+        }
+    }
+
+    /// Combinations of the crossed keys (1: none).
+    pub fn crossed(&self) -> u64 {
+        self.vary.iter().filter(|v| v.cross).map(|v| v.count() as u64).product()
+    }
+
+    /// The sample of run `id` (sample mode: runs `s·C … s·C + C − 1` share sample `s`, C the
+    /// crossed combinations; grid: the run itself).
+    pub fn sample_of(&self, id: u64) -> u64 {
+        match self.mode {
+            Mode::Grid => id,
+            Mode::Sample { .. } => id / self.crossed(),
         }
     }
 
@@ -386,7 +414,20 @@ impl Plan {
                 out
             }
             Mode::Sample { .. } => {
-                self.vary.iter().enumerate().map(|(d, v)| v.sample_value(self.design[d][id as usize])).collect()
+                let c = self.crossed();
+                let (sample, mut rest) = ((id / c) as usize, id % c);
+                let mut out = vec![Value::Number(0.0); self.vary.len()];
+                for (d, v) in self.vary.iter().enumerate().rev() {
+                    out[d] = if v.cross {
+                        let n = v.count() as u64;
+                        let k = rest % n;
+                        rest /= n;
+                        v.grid_value(k as usize)
+                    } else {
+                        v.sample_value(self.design[d][sample])
+                    };
+                }
+                out
             }
         }
     }

@@ -15,6 +15,41 @@ pub const MAX_POINTS: usize = 200_000;
 
 static FONT: &[u8] = include_bytes!("../../../../resources/fonts/DejaVuSans.ttf");
 
+/// Registers the embedded font as `sans-serif` (plots need no system fonts).
+pub(super) fn register_font() {
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+}
+
+/// Draws `fig` on a PNG and an SVG of `size` (`stem.png`, `stem.svg`, each under a temporary
+/// name first); returns the two paths.
+pub(super) fn png_and_svg(
+    stem: &Path,
+    size: (u32, u32),
+    fig: &dyn Fn(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<(), String>,
+    fig_svg: &dyn Fn(&DrawingArea<SVGBackend, plotters::coord::Shift>) -> Result<(), String>,
+) -> Result<Vec<PathBuf>, String> {
+    register_font();
+    let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = stem.parent().unwrap_or(Path::new("."));
+    let mut out = Vec::new();
+    for ext in ["png", "svg"] {
+        let fin = dir.join(format!("{name}.{ext}"));
+        let tmp = dir.join(format!("{name}.partial.{ext}"));
+        if ext == "png" {
+            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+            fig(&root)?;
+            root.present().map_err(|e| e.to_string())?;
+        } else {
+            let root = SVGBackend::new(&tmp, size).into_drawing_area();
+            fig_svg(&root)?;
+            root.present().map_err(|e| e.to_string())?;
+        }
+        std::fs::rename(&tmp, &fin).map_err(|e| format!("{}: {e}", fin.display()))?;
+        out.push(fin);
+    }
+    Ok(out)
+}
+
 /// The columns a plot reads of a results table.
 struct Table {
     x: Vec<f64>,
@@ -32,7 +67,7 @@ fn read(path: &Path, x: &str, y: &str, varied: &[String]) -> Result<Table, Strin
             .ok_or_else(|| format!("{}: no column `{n}` (columns: {})", path.display(), h[1..].join(", ")))
     };
     let (ix, iy, ifz, ist) = (col(x)?, col(y)?, col("feasible")?, col("status")?);
-    let iv = varied.iter().map(|k| col(k)).collect::<Result<Vec<_>, _>>()?;
+    let iv = varied.iter().map(|k| col(&super::runner::vary_column(k))).collect::<Result<Vec<_>, _>>()?;
     let mut t = Table { x: vec![], y: vec![], feasible: vec![], varied: vec![] };
     t.varied = varied.iter().map(|k| (k.clone(), vec![])).collect();
     let mut numeric = vec![true; t.varied.len()];
@@ -181,25 +216,11 @@ pub fn plot_sweep(dir: &Path, x: &str, y: &str) -> Result<Vec<PathBuf>, String> 
     let plan = super::Plan::parse(&plan_path.display().to_string(), &text, dir).map_err(|e| e.to_string())?;
     let varied: Vec<String> = plan.vary.iter().map(|v| v.key.clone()).collect();
     let t = read(&dir.join("results.csv"), x, y, &varied)?;
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    register_font();
     let title = format!("evtms sweep: {} runs", t.x.len());
-    let mut out = Vec::new();
-    let size = (900, 640);
-    for ext in ["png", "svg"] {
-        let fin = dir.join(format!("pareto.{ext}"));
-        let tmp = dir.join(format!("pareto.partial.{ext}"));
-        if ext == "png" {
-            let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-            scatter(&root, &t, x, y, &title)?;
-            root.present().map_err(|e| e.to_string())?;
-        } else {
-            let root = SVGBackend::new(&tmp, size).into_drawing_area();
-            scatter(&root, &t, x, y, &title)?;
-            root.present().map_err(|e| e.to_string())?;
-        }
-        std::fs::rename(&tmp, &fin).map_err(|e| format!("{}: {e}", fin.display()))?;
-        out.push(fin);
-    }
+    let mut out = png_and_svg(&dir.join("pareto"), (900, 640), &|root| scatter(root, &t, x, y, &title), &|root| {
+        scatter(root, &t, x, y, &title)
+    })?;
     for (key, values) in &t.varied {
         let (xs, mx, my) = response(values, &t.x, &t.y);
         let panels = [

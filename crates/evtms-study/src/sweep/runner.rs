@@ -234,7 +234,7 @@ pub fn columns(plan: &Plan, base: &ScenarioFiles) -> Result<Vec<Column>, InputEr
             _ if v.numeric() => Kind::Float,
             _ => Kind::Text,
         };
-        cols.push(Column { name: v.key.clone(), kind });
+        cols.push(Column { name: vary_column(&v.key), kind });
     }
     for (k, v) in flatten(&template(&groups)) {
         if cols.iter().any(|c| c.name == k) {
@@ -245,6 +245,12 @@ pub fn columns(plan: &Plan, base: &ScenarioFiles) -> Result<Vec<Column>, InputEr
     cols.push(Column { name: "status".into(), kind: Kind::Text });
     cols.push(Column { name: "error".into(), kind: Kind::Text });
     Ok(cols)
+}
+
+/// The results column of a varied key: the key itself, `vary.layout` and `vary.cycle` for
+/// the two keys the summary's own `layout` and `cycle` figures (their names) would clash with.
+pub fn vary_column(key: &str) -> String {
+    if matches!(key, "layout" | "cycle") { format!("vary.{key}") } else { key.to_string() }
 }
 
 /// SHA-256 of a text, hex.
