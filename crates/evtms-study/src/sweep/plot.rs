@@ -15,6 +15,9 @@ pub const MAX_POINTS: usize = 200_000;
 
 static FONT: &[u8] = include_bytes!("../../../../resources/fonts/DejaVuSans.ttf");
 
+/// A whole drawing area of a backend.
+pub(super) type Area<DB> = DrawingArea<DB, plotters::coord::Shift>;
+
 /// Registers the embedded font as `sans-serif` (plots need no system fonts).
 pub(super) fn register_font() {
     let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -25,8 +28,8 @@ pub(super) fn register_font() {
 pub(super) fn png_and_svg(
     stem: &Path,
     size: (u32, u32),
-    fig: &dyn Fn(&DrawingArea<BitMapBackend, plotters::coord::Shift>) -> Result<(), String>,
-    fig_svg: &dyn Fn(&DrawingArea<SVGBackend, plotters::coord::Shift>) -> Result<(), String>,
+    fig: &dyn Fn(&Area<BitMapBackend>) -> Result<(), String>,
+    fig_svg: &dyn Fn(&Area<SVGBackend>) -> Result<(), String>,
 ) -> Result<Vec<PathBuf>, String> {
     register_font();
     let name = stem.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();

@@ -61,6 +61,9 @@ pub struct Uncertainty {
     pub options: Vec<OptionRank>,
 }
 
+/// One sample's runs, (option, feasible, figure) each, and its sampled values.
+type Sample = (Vec<(String, bool, f64)>, Vec<f64>);
+
 /// Ranks the options of the sweep in `dir` by `figure` (minimised among feasible runs).
 pub fn rank(dir: &Path, figure: &str) -> Result<Uncertainty, String> {
     let plan_path = dir.join("plan.toml");
@@ -83,7 +86,7 @@ pub fn rank(dir: &Path, figure: &str) -> Result<Uncertainty, String> {
     let iv: Vec<usize> =
         sampled.iter().map(|&d| col(&super::runner::vary_column(&plan.vary[d].key))).collect::<Result<_, _>>()?;
     // per sample: (option, feasible, figure) and the sampled values
-    let mut per: BTreeMap<u64, (Vec<(String, bool, f64)>, Vec<f64>)> = BTreeMap::new();
+    let mut per: BTreeMap<u64, Sample> = BTreeMap::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| e.to_string())?;
         let id: u64 = rec.get(0).and_then(|s| s.parse().ok()).ok_or("a row without a run id")?;
