@@ -289,3 +289,32 @@ fn rank_gives_the_recommendation_its_confidence_and_what_flips_it() {
         assert!(out.join(f).exists(), "{f}");
     }
 }
+
+#[test]
+fn a_failing_run_is_a_row_with_its_error_and_time_series_are_kept_on_request() {
+    let d = tmp_dir("sweep-fail");
+    cycle_csv(&d);
+    // each value fits the core alone; 60 tubes at 10.5 mm pitch exceed its height
+    let plan = write(
+        &d,
+        "p.toml",
+        "[base]\nlayout = \"B3\"\ncycle = \"short.csv\"\n\
+         [[vary]]\nkey = \"components.radiator.core.tubes\"\nvalues = [58, 60]\n\
+         [[vary]]\nkey = \"components.radiator.core.tube_pitch_mm\"\nvalues = [10.0, 10.5]\n",
+    );
+    let out = d.join("out");
+    let msg = ok(&evtms(&["sweep", &plan, "--out", out.to_str().unwrap(), "--keep-timeseries"]));
+    assert!(msg.contains("1 failed"), "{msg}");
+    let rows = csv_rows(&out.join("results.csv"));
+    let h = &rows[0];
+    let (st, er) = (h.iter().position(|c| c == "status").unwrap(), h.iter().position(|c| c == "error").unwrap());
+    let failed: Vec<&Vec<String>> = rows[1..].iter().filter(|r| r[st] == "failed").collect();
+    assert_eq!(failed.len(), 1);
+    assert_eq!(failed[0][0], "3", "the last combination fails");
+    assert!(failed[0][er].contains("tubes"), "{}", failed[0][er]);
+    assert!(rows[1..].iter().filter(|r| r[st] == "ok").all(|r| r[er].is_empty()));
+    for id in 0..3 {
+        let ts = std::fs::read_to_string(out.join(format!("timeseries/run_{id:06}.csv"))).unwrap();
+        assert!(ts.starts_with("time_s,") && ts.lines().count() > 300, "run {id}");
+    }
+}
