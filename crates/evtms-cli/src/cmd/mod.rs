@@ -13,3 +13,4 @@ pub mod maps;
 pub mod rt;
 pub mod run;
 pub mod sil;
+pub mod sweep;
