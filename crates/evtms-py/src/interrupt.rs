@@ -5,6 +5,8 @@
 
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{RecvTimeoutError, channel};
 use std::time::Duration;
 
@@ -37,4 +39,38 @@ pub fn run<T: Send + 'static>(py: Python<'_>, work: impl FnOnce() -> T + Send + 
 /// Checks for signals from code that runs without the GIL (between chunks of steps).
 pub fn check() -> PyResult<()> {
     Python::attach(|py| py.check_signals())
+}
+
+/// As [`run`], for work that stops early when `stop` is set (a sweep): on Ctrl-C `stop` is
+/// set and the call waits for the work to wind down (the runs in progress finish and their
+/// results are kept), then raises `KeyboardInterrupt`.
+pub fn run_stoppable<T: Send + 'static>(
+    py: Python<'_>,
+    stop: Arc<AtomicBool>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    let (tx, rx) = channel();
+    std::thread::Builder::new()
+        .name("evtms-sweep".into())
+        .spawn(move || {
+            let _ = tx.send(work());
+        })
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start a sweep thread: {e}")))?;
+    py.detach(move || {
+        loop {
+            match rx.recv_timeout(POLL) {
+                Ok(v) => return Ok(v),
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        stop.store(true, Ordering::Relaxed);
+                        let _ = rx.recv();
+                        return Err(e);
+                    }
+                }
+                Err(RecvTimeoutError::Disconnected) => {
+                    return Err(PyRuntimeError::new_err("the sweep stopped with an internal error (a panic)"));
+                }
+            }
+        }
+    })
 }

@@ -13,7 +13,9 @@ mod conditions;
 mod errors;
 mod interrupt;
 mod model;
+mod overrides;
 mod study;
+mod sweep;
 
 use pyo3::prelude::*;
 
@@ -27,6 +29,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::drive, m)?)?;
     m.add_function(wrap_pyfunction!(study::cycles, m)?)?;
     m.add_function(wrap_pyfunction!(study::layouts, m)?)?;
+    m.add_function(wrap_pyfunction!(study::check_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(overrides::layout_info, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_class::<model::Model>()?;
     Ok(())
 }

@@ -6,11 +6,13 @@ use crate::columns::ColumnSink;
 use crate::conditions::Conditions;
 use crate::errors;
 use crate::interrupt;
+use crate::overrides::{Overrides, values};
 use evtms_core::tms::coupled::Source;
 use evtms_core::units::c_to_k;
 use evtms_io::cycles::{BUILTIN_CYCLES, builtin_cycle, load_cycle};
 use evtms_io::layouts::{builtin_layout_names, load_layout};
 use evtms_io::tms_inputs::load_tms_inputs;
+use evtms_model::overrides::{OverrideError, ScenarioFiles};
 use evtms_study::compare::{Recommendation, compare as compare_layouts, recommend, table3_csv, table3_markdown};
 use evtms_study::drive::{DriveOptions, run_drive};
 use evtms_study::hydraulics::operating_point;
@@ -29,9 +31,54 @@ fn json(s: &impl Serialize) -> PyResult<String> {
 /// Summary JSON, column names and column buffers of a run.
 type RunOut = (String, Vec<String>, Vec<Py<PyBytes>>);
 
-/// `evtms run`: a layout over a cycle (or the TMS alone on a table of inputs).
+/// The scenario of a run: layout and cycle (or a table of TMS inputs) loaded as `evtms run`
+/// loads them, then the dotted-key overrides set in order (`layout` and `cycle` first), as a
+/// sweep plan sets its keys. An override refused raises `ValueError` naming the key.
+fn scenario(
+    py: Python<'_>,
+    layout: &str,
+    cycle: Option<String>,
+    inputs: Option<PathBuf>,
+    conditions: &Conditions,
+    overrides: Option<Overrides>,
+) -> PyResult<Scenario> {
+    let cond = conditions.to_run()?;
+    let overrides = values(py, &overrides.unwrap_or_default())?;
+    let over = |e: OverrideError| errors::value(e.to_string());
+    if let (Some(c), None, false) = (&cycle, &inputs, overrides.is_empty()) {
+        // the files kept beside the scenario: every key can be set, those naming files too
+        let comp = conditions.components.as_deref();
+        let mut files =
+            ScenarioFiles::load(layout, c, comp, conditions.vehicle.as_deref(), cond).map_err(errors::input)?;
+        files.set_all(overrides.iter().map(|(k, v)| (k.as_str(), v))).map_err(over)?;
+        return Ok(files.scenario);
+    }
+    let lay = crate::builtins::layout(layout, conditions.components.as_deref()).map_err(errors::input)?;
+    let heat = heat_input_names(&lay);
+    let mut scenario = match (cycle, inputs) {
+        (Some(c), None) => {
+            let cycle = crate::builtins::cycle(&c).map_err(errors::input)?;
+            let vehicle = crate::builtins::vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
+            let name = cycle.name().to_string();
+            Scenario::new(lay, Some(vehicle), Source::Cycle(cycle), name, cond)
+        }
+        (None, Some(p)) => {
+            let table = load_tms_inputs(&p, cond.ambient_c, &heat).map_err(errors::input)?;
+            Scenario::new(lay, None, Source::Table(table), p.display().to_string(), cond)
+        }
+        _ => return Err(errors::value("give cycle= (a name or a CSV file) or inputs= (a CSV file), not both")),
+    }
+    .map_err(errors::scenario)?;
+    for (k, v) in &overrides {
+        scenario.set(k, v).map_err(over)?;
+    }
+    Ok(scenario)
+}
+
+/// `evtms run`: a layout over a cycle (or the TMS alone on a table of inputs), with
+/// dotted-key overrides.
 #[pyfunction]
-#[pyo3(signature = (layout, cycle, inputs, conditions, columns=None))]
+#[pyo3(signature = (layout, cycle, inputs, conditions, columns=None, overrides=None))]
 pub fn run(
     py: Python<'_>,
     layout: String,
@@ -39,24 +86,10 @@ pub fn run(
     inputs: Option<PathBuf>,
     conditions: Conditions,
     columns: Option<Vec<String>>,
+    overrides: Option<Overrides>,
 ) -> PyResult<RunOut> {
-    let cond = conditions.to_run()?;
-    let layout = crate::builtins::layout(&layout, conditions.components.as_deref()).map_err(errors::input)?;
-    let heat = heat_input_names(&layout);
-    let scenario = match (cycle, inputs) {
-        (Some(c), None) => {
-            let cycle = crate::builtins::cycle(&c).map_err(errors::input)?;
-            let vehicle = crate::builtins::vehicle(conditions.vehicle.as_deref()).map_err(errors::input)?;
-            let name = cycle.name().to_string();
-            Scenario::new(layout, Some(vehicle), Source::Cycle(cycle), name, cond)
-        }
-        (None, Some(p)) => {
-            let table = load_tms_inputs(&p, cond.ambient_c, &heat).map_err(errors::input)?;
-            Scenario::new(layout, None, Source::Table(table), p.display().to_string(), cond)
-        }
-        _ => return Err(errors::value("give cycle= (a name or a CSV file) or inputs= (a CSV file), not both")),
-    }
-    .map_err(errors::scenario)?;
+    let scenario = scenario(py, &layout, cycle, inputs, &conditions, overrides)?;
+    let cond = scenario.conditions;
     let (t0, t_end) = scenario.span().unwrap_or((0.0, 0.0));
     let rows = check_rows(t_end - t0, cond.sample_hz, columns.as_ref().is_none_or(|c| !c.is_empty()))?;
     let (summary, sink) = interrupt::run(py, move || {
@@ -70,6 +103,21 @@ pub fn run(
     }
     let (names, data) = sink.into_py(py)?;
     Ok((json(&summary)?, names, data))
+}
+
+/// Checks a scenario and its overrides without running it (`evtms.Scenario.set`): the
+/// error of the first bad one, as [`run`] would raise it.
+#[pyfunction]
+#[pyo3(signature = (layout, cycle, inputs, conditions, overrides=None))]
+pub fn check_scenario(
+    py: Python<'_>,
+    layout: String,
+    cycle: Option<String>,
+    inputs: Option<PathBuf>,
+    conditions: Conditions,
+    overrides: Option<Overrides>,
+) -> PyResult<()> {
+    scenario(py, &layout, cycle, inputs, &conditions, overrides).map(drop)
 }
 
 /// The rows of a time series kept in memory, within the limit of `--out` (`MAX_OUTPUT_ROWS`,

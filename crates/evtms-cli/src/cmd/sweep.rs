@@ -193,7 +193,7 @@ fn sweep(a: Args) -> Result<()> {
         return Ok(());
     }
     let out = a.out.ok_or_else(|| UsageError("give --out DIR".into()))?;
-    let opts = SweepOptions { jobs, shard, keep_timeseries: a.keep_timeseries, progress: true };
+    let opts = SweepOptions { jobs, shard, keep_timeseries: a.keep_timeseries, progress: true, stop: None };
     let r = run_sweep(&plan, &base, &out, &opts).map_err(sweep_error)?;
     outln!(
         "sweep {}: {} runs ({} done before, {} now, {} failed) in {:.1} s, {:.1} runs/s on {jobs} threads; \

@@ -34,6 +34,9 @@ __all__ = [
     "drive",
     "cycles",
     "layouts",
+    "sweep",
+    "Scenario",
+    "Layout",
     "Run",
     "Compare",
     "Drive",
@@ -208,7 +211,7 @@ class Compare:
 
 
 def run(
-    layout: PathLike = "B3",
+    layout: Union[PathLike, "Layout"] = "B3",
     cycle: Optional[PathLike] = None,
     *,
     inputs: Optional[PathLike] = None,
@@ -225,12 +228,13 @@ def run(
     vehicle: Optional[PathLike] = None,
     components: Optional[PathLike] = None,
     columns: Optional[Sequence[str]] = None,
+    overrides: Optional[Mapping[str, Any]] = None,
 ) -> Run:
     """Runs a layout over a cycle: coupled e-drive, coolant hydraulics and thermal network
     (``evtms run``).
 
     Args:
-        layout: a built-in layout (A1 A2 B1 B2 B3) or a layout TOML file.
+        layout: a built-in layout (A1 A2 B1 B2 B3), a layout TOML file or a :class:`Layout`.
         cycle: a built-in cycle (see :func:`cycles`) or a CSV file ``time_s,speed_kmh[,grade_pct]``;
             default ``"wltc"`` (unless ``inputs`` is given).
         inputs: instead of a cycle, a CSV table of TMS inputs (``tms_inputs.csv``): the TMS runs alone.
@@ -247,12 +251,16 @@ def run(
         vehicle: vehicle TOML file (default: the built-in Table 2 car).
         components: component library TOML (default: the layout's, else the built-in one).
         columns: keep only these columns of the time series (default: all).
+        overrides: parameters set by dotted key, the keys of a sweep plan (``docs/sweeps.md``):
+            ``{"components.pump.ecp65.max_power_w": 90, "layout.h_f_supply.diameter_mm": 32}``
+            (numbers in the key's unit, ``True``/``False``, names or files); see :class:`Scenario`.
 
     Returns:
         :class:`Run` with ``summary`` (as ``evtms run --json``) and ``timeseries``.
 
     Raises:
-        ValueError: bad input (the CLI's message, e.g. ``ambient_c 99: must lie in -40…60 °C``).
+        ValueError: bad input (the CLI's message, e.g. ``ambient_c 99: must lie in -40…60 °C``;
+            for an override, naming its key).
         RuntimeError: the solve failed.
     """
     if cycle is None and inputs is None:
@@ -261,8 +269,13 @@ def run(
         ambient_c, initial_temp_c, motor_min_flow_lpm, inverter_min_flow_lpm, motor_max_inlet_c,
         inverter_max_inlet_c, fan, derating, rtol, sample_hz, vehicle, components,
     )
+    if isinstance(layout, Layout):
+        components = layout.components if components is None else components
+        cond["components"] = _path(components)
+        layout = layout.spec
     cols = None if columns is None else [str(c) for c in columns]
-    return Run(*_native.run(os.fspath(layout), _path(cycle), _path(inputs), cond, cols))
+    over = None if overrides is None else _overrides(overrides)
+    return Run(*_native.run(os.fspath(layout), _path(cycle), _path(inputs), cond, cols, over))
 
 
 def compare(
@@ -334,6 +347,299 @@ def layouts(layouts: Optional[Sequence[PathLike]] = None, *, components: Optiona
     description (``evtms layouts``)."""
     specs = None if layouts is None else [os.fspath(x) for x in ([layouts] if isinstance(layouts, str) else layouts)]
     return json.loads(_native.layouts(specs, _path(components)))
+
+
+def _override_value(key: str, v: Any) -> Any:
+    """An override value as Rust takes it: ``bool``, a number or ``str`` (paths as text)."""
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, os.PathLike):
+        return os.fspath(v)
+    return v
+
+
+def _overrides(overrides: Mapping[str, Any]) -> List[Any]:
+    """``{key: value}`` as the ``(key, value)`` list of ``_native`` (keys must be text)."""
+    out = []
+    for k, v in overrides.items():
+        if not isinstance(k, str):
+            raise TypeError(f"override keys are dotted names (str), not {type(k).__name__}: {k!r}")
+        out.append((k, _override_value(k, v)))
+    return out
+
+
+#: the run conditions :class:`Scenario` takes as keyword arguments (those of :func:`run`)
+_CONDITION_DEFAULTS: Dict[str, Any] = {
+    "ambient_c": 45.0,
+    "initial_temp_c": None,
+    "motor_min_flow_lpm": None,
+    "inverter_min_flow_lpm": None,
+    "motor_max_inlet_c": None,
+    "inverter_max_inlet_c": None,
+    "fan": 0.0,
+    "derating": False,
+    "rtol": 1e-4,
+    "sample_hz": 1.0,
+}
+
+
+class Layout:
+    """A coolant circuit layout: a built-in one (A1 A2 B1 B2 B3) or a layout TOML file, read and
+    checked as ``evtms run --layout`` reads it.
+
+    >>> lay = evtms.Layout.load("B3")
+    >>> lay.name, lay.element_names[:3]
+    >>> evtms.Scenario(lay, "wltc").set(f"layout.{lay.element_names[0]}.diameter_mm", 32)
+    """
+
+    def __init__(self, spec: str, components: Optional[str], info: Dict[str, Any]):
+        self._spec = spec
+        self._components = components
+        self._info = info
+
+    @classmethod
+    def load(cls, path_or_name: PathLike, components: Optional[PathLike] = None) -> "Layout":
+        """Reads a layout: a built-in name or a layout TOML file, with an optional component
+        library laid over the built-in one.
+
+        Raises:
+            ValueError: an unknown name or a bad file (the CLI's one-line message).
+        """
+        spec, comp = os.fspath(path_or_name), _path(components)
+        return cls(spec, comp, json.loads(_native.layout_info(spec, comp)))
+
+    @property
+    def name(self) -> str:
+        """The layout's short name (``B3``)."""
+        return self._info["name"]
+
+    @property
+    def description(self) -> str:
+        """Its one-line description."""
+        return self._info["description"]
+
+    @property
+    def origin(self) -> str:
+        """Where it was read from: the file or ``built-in layout B3``."""
+        return self._info["origin"]
+
+    @property
+    def spec(self) -> str:
+        """The name or file it was loaded from (what a scenario loads again)."""
+        return self._spec
+
+    @property
+    def components(self) -> Optional[str]:
+        """The component library file laid over the built-in one, if any."""
+        return self._components
+
+    @property
+    def nodes(self) -> List[str]:
+        """The node names."""
+        return list(self._info["nodes"])
+
+    @property
+    def branches(self) -> List[str]:
+        """The branch names."""
+        return list(self._info["branches"])
+
+    @property
+    def elements(self) -> List[Dict[str, Any]]:
+        """Every element in branch order: ``name``, ``kind`` (``pump``, ``hose``, ``motor``…),
+        ``entry`` (the library entry, e.g. ``ecp65``, or ``None``) and ``branch``."""
+        return [dict(e) for e in self._info["elements"]]
+
+    @property
+    def element_names(self) -> List[str]:
+        """The element names: the ``ELEMENT`` of an override key ``layout.ELEMENT.PARAM``."""
+        return [e["name"] for e in self._info["elements"]]
+
+    def __repr__(self) -> str:
+        return f"Layout({self.name}: {len(self.branches)} branches, {len(self._info['elements'])} elements)"
+
+
+class Scenario:
+    """A run to make: layout, cycle, vehicle, components and run conditions, with parameters
+    overridden by dotted key, the keys of a sweep plan (``docs/sweeps.md``):
+
+    - ``components.SECTION.PARAM`` / ``components.SECTION.ENTRY.PARAM``
+      (``components.pump.ecp65.max_power_w``): a component library parameter;
+    - ``layout.ELEMENT.PARAM`` (``layout.h_f_supply.diameter_mm``): an element's own parameter;
+    - ``vehicle.SECTION.KEY`` (``vehicle.vehicle.mass_kg``): a vehicle file value;
+    - ``conditions.KEY`` (``conditions.ambient_c``): a run condition;
+    - ``layout`` and ``cycle``: another layout or cycle (set first, whatever the order).
+
+    >>> s = evtms.Scenario("B3", "wltc", ambient_c=45.0)
+    >>> s.set("components.pump.ecp65.max_power_w", 90).set("layout.h_f_supply.diameter_mm", 32)
+    >>> r = s.run()                              # a Run, as evtms.run returns
+
+    Each value is checked as the file it would be written in checks it, when it is set: a bad
+    key or value raises ``ValueError`` naming the key, and the scenario is left unchanged.
+    """
+
+    def __init__(
+        self,
+        layout: Union[PathLike, Layout] = "B3",
+        cycle: Optional[PathLike] = "wltc",
+        vehicle: Optional[PathLike] = None,
+        components: Optional[PathLike] = None,
+        *,
+        inputs: Optional[PathLike] = None,
+        overrides: Optional[Mapping[str, Any]] = None,
+        **conditions: Any,
+    ):
+        """Args:
+            layout: a built-in layout, a layout TOML file or a :class:`Layout`.
+            cycle: a built-in cycle or a CSV file (``None`` with ``inputs``).
+            vehicle: vehicle TOML file (default: the built-in Table 2 car).
+            components: component library TOML (default: the layout's, else the built-in one).
+            inputs: instead of a cycle, a CSV table of TMS inputs.
+            overrides: ``{dotted key: value}``, set in order as :meth:`set` sets them.
+            **conditions: the run conditions of :func:`run` (``ambient_c``, ``initial_temp_c``,
+                ``motor_min_flow_lpm``, ``inverter_min_flow_lpm``, ``motor_max_inlet_c``,
+                ``inverter_max_inlet_c``, ``fan``, ``derating``, ``rtol``, ``sample_hz``).
+
+        Raises:
+            TypeError: an unknown condition keyword.
+            ValueError: a bad layout, cycle, file, condition or override (the CLI's message).
+        """
+        unknown = sorted(set(conditions) - set(_CONDITION_DEFAULTS))
+        if unknown:
+            raise TypeError(
+                f"Scenario: unknown condition {', '.join(unknown)} (known: {', '.join(_CONDITION_DEFAULTS)})"
+            )
+        if isinstance(layout, Layout):
+            if components is None:
+                components = layout.components
+            layout = layout.spec
+        if inputs is not None and cycle == "wltc":
+            cycle = None
+        self._layout = os.fspath(layout)
+        self._cycle = _path(cycle)
+        self._inputs = _path(inputs)
+        self._vehicle = _path(vehicle)
+        self._components = _path(components)
+        self._conditions: Dict[str, Any] = {**_CONDITION_DEFAULTS, **conditions}
+        self._overrides: Dict[str, Any] = {}
+        self._check({})
+        if overrides is not None:
+            self.set_all(overrides)
+
+    def _cond(self) -> Dict[str, Any]:
+        c = self._conditions
+        return _conditions(
+            c["ambient_c"], c["initial_temp_c"], c["motor_min_flow_lpm"], c["inverter_min_flow_lpm"],
+            c["motor_max_inlet_c"], c["inverter_max_inlet_c"], c["fan"], c["derating"], c["rtol"],
+            c["sample_hz"], self._vehicle, self._components,
+        )
+
+    def _check(self, overrides: Mapping[str, Any]) -> None:
+        _native.check_scenario(self._layout, self._cycle, self._inputs, self._cond(), _overrides(overrides))
+
+    def set(self, key: str, value: Any) -> "Scenario":
+        """Sets one parameter by its dotted key (class doc); returns the scenario (to chain).
+
+        Raises:
+            ValueError: an unknown key or a value the file would refuse, naming the key
+                (``\\`components.pump.ecp65.max_power_w\\`: = -5 must be > 0``).
+        """
+        return self.set_all({key: value})
+
+    def set_all(self, overrides: Mapping[str, Any]) -> "Scenario":
+        """Sets several parameters by dotted key, all or none; returns the scenario."""
+        new = {**self._overrides}
+        for k, v in overrides.items():
+            new.pop(k, None)  # a key set again moves to the end: the last value wins
+            new[k] = v
+        self._check(new)
+        self._overrides = new
+        return self
+
+    @property
+    def overrides(self) -> Dict[str, Any]:
+        """The overrides set, in order."""
+        return dict(self._overrides)
+
+    @property
+    def conditions(self) -> Dict[str, Any]:
+        """The run conditions given (before ``conditions.…`` overrides)."""
+        return dict(self._conditions)
+
+    def run(self, columns: Optional[Sequence[str]] = None) -> Run:
+        """Runs the scenario (as :func:`run`, the GIL released, Ctrl-C honoured).
+
+        Args:
+            columns: keep only these columns of the time series (default: all).
+
+        Raises:
+            RuntimeError: the solve failed.
+        """
+        cols = None if columns is None else [str(c) for c in columns]
+        return Run(*_native.run(
+            self._layout, self._cycle, self._inputs, self._cond(), cols, _overrides(self._overrides)
+        ))
+
+    def __repr__(self) -> str:
+        src = self._cycle if self._inputs is None else f"inputs={self._inputs}"
+        return f"Scenario({self._layout}, {src}, {len(self._overrides)} overrides)"
+
+
+def sweep(
+    plan: PathLike,
+    out: Optional[PathLike] = None,
+    *,
+    jobs: Optional[int] = None,
+    dry_run: bool = False,
+) -> Any:
+    """Runs a sweep plan (TOML: ``[base]``, ``[[vary]]``, ``mode``, ``samples``, ``seed``;
+    ``docs/sweeps.md``) on ``jobs`` threads in Rust, exactly as ``evtms sweep PLAN --out OUT``:
+    the folder holds the journal, ``results.csv``, ``results.parquet`` and ``sweep.json``; a
+    sweep stopped (Ctrl-C, a kill) resumes when called again with the same ``out``.
+
+    >>> df = evtms.sweep("plan.toml", out="sweep1")      # one row a run
+    >>> evtms.sweep("plan.toml", dry_run=True)           # the run count, nothing run
+
+    Args:
+        plan: the plan file.
+        out: the results folder (new, empty or this plan's); needed unless ``dry_run``.
+        jobs: worker threads (default: all cores).
+        dry_run: check the plan and every value in it, return the run count, run nothing.
+
+    Returns:
+        The results table as a ``pandas.DataFrame`` (from ``results.parquet`` when pyarrow is
+        installed, else ``results.csv``): ``run_id``, ``status``, a column per varied key and
+        the summary figures, one row a run in run order; ``df.attrs["sweep"]`` is the report
+        (``ran``, ``resumed``, ``failed``, ``wall_s``, ``runs_per_s``). With ``dry_run``: the
+        run count (``int``).
+
+    Raises:
+        ValueError: a bad plan (the plan file and line), or ``out`` holding another plan's results.
+        OSError: results could not be written.
+        KeyboardInterrupt: Ctrl-C; the runs done are kept in ``out``.
+    """
+    if jobs is not None and (not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs {jobs}: must be a whole number >= 1 (None: all cores)")
+    if dry_run:
+        runs, _ = _native.sweep(os.fspath(plan), _path(out), 0 if jobs is None else jobs, True)
+        return runs
+    if out is None:
+        raise ValueError("out: give the results folder (out=DIR), or dry_run=True")
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("evtms.sweep needs pandas: pip install pandas") from e
+    _, report = _native.sweep(os.fspath(plan), os.fspath(out), 0 if jobs is None else jobs, False)
+    folder = os.fspath(out)
+    try:
+        import pyarrow  # noqa: F401
+
+        df = pd.read_parquet(os.path.join(folder, "results.parquet"))
+    except ImportError:
+        df = pd.read_csv(os.path.join(folder, "results.csv"))
+    df.attrs["sweep"] = json.loads(report) if report else {}
+    return df
 
 
 class Model:

@@ -10,8 +10,28 @@ def run(
     inputs: Optional[str],
     conditions: Mapping[str, Any],
     columns: Optional[Sequence[str]] = None,
+    overrides: Optional[Sequence[Tuple[str, Any]]] = None,
 ) -> Tuple[str, List[str], List[bytes]]:
-    """`evtms run`: the summary as JSON text, the column names, the columns (float64 bytes)."""
+    """`evtms run` with dotted-key overrides (`(key, bool | float | str)` in order): the summary
+    as JSON text, the column names, the columns (float64 bytes)."""
+
+def check_scenario(
+    layout: str,
+    cycle: Optional[str],
+    inputs: Optional[str],
+    conditions: Mapping[str, Any],
+    overrides: Optional[Sequence[Tuple[str, Any]]] = None,
+) -> None:
+    """Builds the scenario of `run` and sets its overrides without running: `ValueError` naming
+    the first bad key."""
+
+def layout_info(layout: str, components: Optional[str] = None) -> str:
+    """A layout as JSON text: name, description, origin, nodes, branches, elements (name, kind,
+    entry, branch)."""
+
+def sweep(plan: str, out: Optional[str] = None, jobs: int = 0, dry_run: bool = False) -> Tuple[int, Optional[str]]:
+    """`evtms sweep PLAN --out OUT`: the plan's run count and (not `dry_run`) the report as JSON
+    text; the table is in `out`."""
 
 def compare(layouts: Sequence[str], cycles: Sequence[str], conditions: Mapping[str, Any]) -> Tuple[str, str, str]:
     """`evtms compare`: the `--json` text, Table 3 as CSV and as Markdown."""

@@ -12,6 +12,8 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// A deterministic slice of a sweep: run ids with `id % count == index − 1`.
@@ -91,6 +93,9 @@ pub struct SweepOptions {
     pub keep_timeseries: bool,
     /// show a progress bar (on a terminal)
     pub progress: bool,
+    /// once set, runs not yet started are skipped: the journal keeps the runs done and the
+    /// table is written of them (a Ctrl-C from Python; run again to resume)
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 /// What a sweep session did.
@@ -406,6 +411,9 @@ pub fn run_sweep(plan: &Plan, base: &ScenarioFiles, dir: &Path, o: &SweepOptions
         scope.spawn(move || {
             pool.install(|| {
                 todo.par_iter().for_each_with(tx, |tx, &id| {
+                    if o.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+                        return;
+                    }
                     let _ = tx.send(run_row(plan, base, columns, id, ts));
                 })
             })
