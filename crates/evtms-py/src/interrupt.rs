@@ -1,7 +1,8 @@
 //! Long work without the GIL that Ctrl-C can stop: the work runs on a thread of its own
 //! while the calling thread, detached from the interpreter, waits and checks for signals
 //! every 50 ms. On Ctrl-C the call raises `KeyboardInterrupt` at once; the abandoned work
-//! finishes in the background and its result is dropped (it writes nothing).
+//! finishes in the background and its result is dropped (it writes nothing). A sweep is
+//! told to stop instead, and waited for ([`run_stoppable`]).
 
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
@@ -15,6 +16,25 @@ const POLL: Duration = Duration::from_millis(50);
 
 /// Runs `work` on a thread of its own, the GIL released, honouring Ctrl-C.
 pub fn run<T: Send + 'static>(py: Python<'_>, work: impl FnOnce() -> T + Send + 'static) -> PyResult<T> {
+    run_with(py, None, work)
+}
+
+/// As [`run`], for work that stops early when `stop` is set (a sweep): on Ctrl-C `stop` is
+/// set and the call waits for the work to wind down (the runs in progress finish and their
+/// results are kept), then raises `KeyboardInterrupt`.
+pub fn run_stoppable<T: Send + 'static>(
+    py: Python<'_>,
+    stop: Arc<AtomicBool>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
+    run_with(py, Some(stop), work)
+}
+
+fn run_with<T: Send + 'static>(
+    py: Python<'_>,
+    stop: Option<Arc<AtomicBool>>,
+    work: impl FnOnce() -> T + Send + 'static,
+) -> PyResult<T> {
     let (tx, rx) = channel();
     std::thread::Builder::new()
         .name("evtms-run".into())
@@ -27,7 +47,15 @@ pub fn run<T: Send + 'static>(py: Python<'_>, work: impl FnOnce() -> T + Send + 
         loop {
             match rx.recv_timeout(POLL) {
                 Ok(v) => return Ok(v),
-                Err(RecvTimeoutError::Timeout) => Python::attach(|py| py.check_signals())?,
+                Err(RecvTimeoutError::Timeout) => {
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        if let Some(stop) = &stop {
+                            stop.store(true, Ordering::Relaxed);
+                            let _ = rx.recv();
+                        }
+                        return Err(e);
+                    }
+                }
                 Err(RecvTimeoutError::Disconnected) => {
                     return Err(PyRuntimeError::new_err("the run stopped with an internal error (a panic)"));
                 }
@@ -39,38 +67,4 @@ pub fn run<T: Send + 'static>(py: Python<'_>, work: impl FnOnce() -> T + Send + 
 /// Checks for signals from code that runs without the GIL (between chunks of steps).
 pub fn check() -> PyResult<()> {
     Python::attach(|py| py.check_signals())
-}
-
-/// As [`run`], for work that stops early when `stop` is set (a sweep): on Ctrl-C `stop` is
-/// set and the call waits for the work to wind down (the runs in progress finish and their
-/// results are kept), then raises `KeyboardInterrupt`.
-pub fn run_stoppable<T: Send + 'static>(
-    py: Python<'_>,
-    stop: Arc<AtomicBool>,
-    work: impl FnOnce() -> T + Send + 'static,
-) -> PyResult<T> {
-    let (tx, rx) = channel();
-    std::thread::Builder::new()
-        .name("evtms-sweep".into())
-        .spawn(move || {
-            let _ = tx.send(work());
-        })
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot start a sweep thread: {e}")))?;
-    py.detach(move || {
-        loop {
-            match rx.recv_timeout(POLL) {
-                Ok(v) => return Ok(v),
-                Err(RecvTimeoutError::Timeout) => {
-                    if let Err(e) = Python::attach(|py| py.check_signals()) {
-                        stop.store(true, Ordering::Relaxed);
-                        let _ = rx.recv();
-                        return Err(e);
-                    }
-                }
-                Err(RecvTimeoutError::Disconnected) => {
-                    return Err(PyRuntimeError::new_err("the sweep stopped with an internal error (a panic)"));
-                }
-            }
-        }
-    })
 }
