@@ -349,7 +349,7 @@ def layouts(layouts: Optional[Sequence[PathLike]] = None, *, components: Optiona
     return json.loads(_native.layouts(specs, _path(components)))
 
 
-def _override_value(key: str, v: Any) -> Any:
+def _override_value(v: Any) -> Any:
     """An override value as Rust takes it: ``bool``, a number or ``str`` (paths as text)."""
     if isinstance(v, np.bool_):
         return bool(v)
@@ -366,7 +366,7 @@ def _overrides(overrides: Mapping[str, Any]) -> List[Any]:
     for k, v in overrides.items():
         if not isinstance(k, str):
             raise TypeError(f"override keys are dotted names (str), not {type(k).__name__}: {k!r}")
-        out.append((k, _override_value(k, v)))
+        out.append((k, _override_value(v)))
     return out
 
 
