@@ -72,7 +72,14 @@ def test_folder_of_another_plan_is_refused(tmp_path):
 SWEEP_SCRIPT = r"""
 import os, signal, sys, threading, time, evtms
 def kick():
-    time.sleep(1.0)
+    # interrupt once the sweep has started writing (not after a fixed time: a loaded
+    # machine may take longer to get there), then a little later
+    journal = os.path.join(sys.argv[2], "results.csv")
+    for _ in range(6000):
+        if os.path.exists(journal):
+            break
+        time.sleep(0.01)
+    time.sleep(0.3)
     os.kill(os.getpid(), signal.SIGINT)
 threading.Thread(target=kick, daemon=True).start()
 plan, out = sys.argv[1], sys.argv[2]
