@@ -1,7 +1,7 @@
 //! A fixed amount of work for instruction counts (`valgrind --tool=callgrind`), which CPU
 //! steal does not disturb, unlike the criterion timings of `benches/coupled.rs`:
 //! `rhs_count rhs` builds B3 and evaluates its right-hand side 10 000 times at t = 100 s;
-//! `rhs_count wltc` runs B3 over WLTC once.
+//! `rhs_count wltc [N]` runs B3 over WLTC once (or N times).
 
 use evtms_core::system::OdeSystem;
 use evtms_io::cycles::load_cycle;
@@ -29,8 +29,13 @@ fn main() {
             println!("rhs: sum of dx[0] = {s:e}");
         }
         "wltc" => {
-            let r = run(&b3, &vehicle, &wltc, &cond, &mut NullSink).expect("run");
-            println!("wltc: motor max {:.6} °C", r.summary.motor_temp_max_c);
+            // `rhs_count wltc N`: N runs (the difference of N and 1 runs is the cost of a run
+            // after the one-time work: tables sampled once per process, caches)
+            let n: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+            for _ in 0..n {
+                let r = run(&b3, &vehicle, &wltc, &cond, &mut NullSink).expect("run");
+                println!("wltc: motor max {:.6} °C", r.summary.motor_temp_max_c);
+            }
         }
         other => {
             eprintln!("rhs_count: `{other}` is neither `rhs` nor `wltc`");
