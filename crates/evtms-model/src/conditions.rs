@@ -83,6 +83,13 @@ fn within(key: &'static str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(),
 }
 
 impl RunConditions {
+    /// Sets the integrator's relative tolerance as `--rtol` does: the absolute tolerances
+    /// scale with it (by its ratio to the default's).
+    pub fn set_rtol(&mut self, rtol: f64) {
+        self.ros.atol_scale = rtol / RunConditions::default().ros.rtol;
+        self.ros.rtol = rtol;
+    }
+
     /// Checks every condition against its range, once, where a scenario is made.
     pub fn validate(&self) -> Result<(), ConditionError> {
         within("ambient_c", self.ambient_c, -40.0, 60.0, "°C")?;

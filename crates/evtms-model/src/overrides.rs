@@ -248,12 +248,7 @@ fn set_condition(c: &mut RunConditions, key: &str, name: &str, v: &Value) -> Res
         "inverter_max_inlet_c" => c.inverter_max_inlet_c = opt(v)?,
         "fan" => c.fan = number(key, v)?,
         "sample_hz" => c.sample_hz = number(key, v)?,
-        "rtol" => {
-            // as `--rtol`: the absolute tolerances scale with it
-            let r = number(key, v)?;
-            c.ros.atol_scale = r / RunConditions::default().ros.rtol;
-            c.ros.rtol = r;
-        }
+        "rtol" => c.set_rtol(number(key, v)?),
         "derating" => match v {
             Value::Bool(b) => c.derating.enabled = *b,
             _ => return Err(err(key, "must be true or false")),

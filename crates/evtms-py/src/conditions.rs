@@ -53,8 +53,7 @@ impl Conditions {
             derating: self.derating,
         };
         let mut c = settings.to_run();
-        c.ros.atol_scale = self.rtol / c.ros.rtol;
-        c.ros.rtol = self.rtol;
+        c.set_rtol(self.rtol);
         c.sample_hz = self.sample_hz;
         c.validate().map_err(crate::errors::condition)?;
         Ok(c)

@@ -9,7 +9,6 @@ use crate::interrupt;
 use crate::overrides::{Overrides, values};
 use evtms_core::tms::coupled::Source;
 use evtms_core::units::c_to_k;
-use evtms_io::cycles::{BUILTIN_CYCLES, builtin_cycle, load_cycle};
 use evtms_io::layouts::{builtin_layout_names, load_layout};
 use evtms_io::tms_inputs::load_tms_inputs;
 use evtms_model::overrides::{OverrideError, ScenarioFiles};
@@ -235,45 +234,11 @@ pub fn drive(py: Python<'_>, cycle: String, vehicle: Option<PathBuf>, sample_hz:
     Ok((json(&summary)?, names, data))
 }
 
-#[derive(Serialize)]
-struct CycleRow {
-    name: String,
-    description: String,
-    duration_s: f64,
-    distance_km: f64,
-    v_max_kmh: f64,
-    v_mean_kmh: f64,
-    accel_max_m_per_s2: f64,
-    decel_max_m_per_s2: f64,
-}
-
 /// `evtms cycles --json`: the built-in cycles (or one cycle) with their statistics.
 #[pyfunction]
 #[pyo3(signature = (cycle=None))]
 pub fn cycles(cycle: Option<String>) -> PyResult<String> {
-    let list = match &cycle {
-        Some(spec) => vec![(spec.clone(), "user cycle".to_string(), load_cycle(spec).map_err(errors::input)?)],
-        None => BUILTIN_CYCLES
-            .iter()
-            .filter_map(|c| Some((c.name.to_string(), c.description.to_string(), builtin_cycle(c.name)?)))
-            .collect(),
-    };
-    let rows: Vec<CycleRow> = list
-        .into_iter()
-        .map(|(name, description, c)| {
-            let s = c.stats();
-            CycleRow {
-                name,
-                description,
-                duration_s: s.duration_s,
-                distance_km: s.distance_m * 1e-3,
-                v_max_kmh: s.v_max * 3.6,
-                v_mean_kmh: s.v_mean * 3.6,
-                accel_max_m_per_s2: s.accel_max,
-                decel_max_m_per_s2: s.decel_max,
-            }
-        })
-        .collect();
+    let rows = evtms_study::cycles::cycle_rows(cycle.as_deref()).map_err(errors::input)?;
     json(&rows)
 }
 

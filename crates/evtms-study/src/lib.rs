@@ -11,6 +11,7 @@
 //! - [`sweep`]: parameter sweeps over dotted keys, sharded and merged (`evtms sweep`).
 
 pub mod compare;
+pub mod cycles;
 pub mod diagram;
 pub mod drive;
 pub mod fit;

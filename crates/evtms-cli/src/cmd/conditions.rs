@@ -85,8 +85,7 @@ impl ConditionArgs {
             derating: self.derating,
         }
         .to_run();
-        c.ros.atol_scale = self.rtol / c.ros.rtol;
-        c.ros.rtol = self.rtol;
+        c.set_rtol(self.rtol);
         c.validate().map_err(usage)?;
         Ok(c)
     }

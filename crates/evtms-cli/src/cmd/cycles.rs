@@ -1,8 +1,7 @@
 //! `evtms cycles`: the built-in cycles and their statistics.
 
 use anyhow::Result;
-use evtms_io::cycles::{BUILTIN_CYCLES, builtin_cycle, load_cycle};
-use serde::Serialize;
+use evtms_study::cycles::cycle_rows;
 
 /// List the built-in driving cycles (or describe a cycle file)
 #[derive(clap::Args)]
@@ -15,42 +14,8 @@ pub struct Args {
     json: bool,
 }
 
-#[derive(Serialize)]
-struct Row {
-    name: String,
-    description: String,
-    duration_s: f64,
-    distance_km: f64,
-    v_max_kmh: f64,
-    v_mean_kmh: f64,
-    accel_max_m_per_s2: f64,
-    decel_max_m_per_s2: f64,
-}
-
 pub fn run(a: Args) -> Result<()> {
-    let list: Vec<(String, String, evtms_core::cycle::DriveCycle)> = match &a.cycle {
-        Some(spec) => vec![(spec.clone(), "user cycle".into(), load_cycle(spec)?)],
-        None => BUILTIN_CYCLES
-            .iter()
-            .map(|c| (c.name.to_string(), c.description.to_string(), builtin_cycle(c.name).expect("built-in")))
-            .collect(),
-    };
-    let rows: Vec<Row> = list
-        .into_iter()
-        .map(|(name, description, c)| {
-            let s = c.stats();
-            Row {
-                name,
-                description,
-                duration_s: s.duration_s,
-                distance_km: s.distance_m * 1e-3,
-                v_max_kmh: s.v_max * 3.6,
-                v_mean_kmh: s.v_mean * 3.6,
-                accel_max_m_per_s2: s.accel_max,
-                decel_max_m_per_s2: s.decel_max,
-            }
-        })
-        .collect();
+    let rows = cycle_rows(a.cycle.as_deref())?;
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
