@@ -106,6 +106,9 @@ pub struct Axis {
     bucket_inv: f64,
     /// first cell of each bucket (the cell holding the bucket's lower edge); one extra entry
     bucket_first: Vec<u32>,
+    /// 1 / (v[i+1] − v[i]) of each cell (non-uniform axes): the fraction within a cell by a
+    /// multiplication (a division per look-up was a tenth of the look-ups' time)
+    inv_width: Vec<f64>,
     /// n − 1 as a float: where a uniform axis's scaled position leaves the last cell
     last_cell_end: f64,
 }
@@ -124,7 +127,7 @@ impl Axis {
             .enumerate()
             .all(|(i, &x)| (x - (v[0] + dx * i as f64)).abs() <= 1e-9 * dx)
             .then(|| (v[0], 1.0 / dx));
-        let (mut bucket_inv, mut bucket_first) = (0.0, Vec::new());
+        let (mut bucket_inv, mut bucket_first, mut inv_width) = (0.0, Vec::new(), Vec::new());
         if uniform.is_none() {
             let nb = BUCKETS_PER_POINT * n;
             bucket_inv = nb as f64 / (v[n - 1] - v[0]);
@@ -134,9 +137,10 @@ impl Axis {
                     locate(&v, x).0 as u32
                 })
                 .collect();
+            inv_width = v.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect();
         }
         let last_cell_end = (n - 1) as f64;
-        Ok(Self { v, uniform, bucket_inv, bucket_first, last_cell_end })
+        Ok(Self { v, uniform, bucket_inv, bucket_first, inv_width, last_cell_end })
     }
     /// Its points.
     pub fn values(&self) -> &[f64] {
@@ -191,7 +195,7 @@ impl Axis {
                         hi = mid;
                     }
                 }
-                (lo, (x - self.v[lo]) / (self.v[lo + 1] - self.v[lo]))
+                (lo, (x - self.v[lo]) * self.inv_width[lo])
             }
         }
     }
@@ -322,7 +326,7 @@ impl Grid2 {
     }
     /// [`Grid2::eval`] at the first-axis position `px` of x, located on this grid's first
     /// axis or one equal to it (the same arithmetic: bit for bit `eval(x, y)`).
-    #[inline]
+    #[inline(always)]
     pub fn eval_at(&self, px: AxisPos, y: f64) -> f64 {
         let (i, fx) = (px.i, px.f);
         debug_assert!(i + 1 < self.x.v.len(), "an axis position from a longer axis");

@@ -213,7 +213,7 @@ pub fn read_value(set: &mut ParamSet, spec: &ParamSpec, v: &Value, base: Option<
                 None => Path::new(file).to_path_buf(),
             };
             let g = load_map(&path, x, y, z, z_lo, z_hi).map_err(|e| ParamError::new(spec.key, format!("{e}")))?;
-            set.insert(spec.key, ParamValue::Map(g), None);
+            set.insert(spec.key, ParamValue::Map(Box::new(g)), None);
             Ok(())
         }
     }

@@ -256,6 +256,9 @@ pub struct RosStats {
     pub reused: usize,
     /// singular factorisations (fixed-step use: the previous factors were kept)
     pub singular: usize,
+    /// analyses of the factors' structure after the first ([`Rosenbrock::advance`]: the
+    /// Jacobian's exact zeros left out, and an entry taken in again when it turns non-zero)
+    pub reanalyses: usize,
 }
 
 /// The integrator with all its work space (allocated once).
@@ -275,6 +278,14 @@ pub struct Rosenbrock {
     /// few step sizes (whole and halved input intervals), and a matrix factorised one
     /// factorisation earlier is taken from the other slot instead of being factorised again
     lu: [SparseLu; 2],
+    /// the iteration matrix's pattern: the model's Jacobian pattern and the diagonal
+    kept: Pattern,
+    /// which entries of `kept` (row-major) are on the diagonal
+    diagonal: Vec<bool>,
+    /// [`Rosenbrock::advance`]: the entries of `kept` the factors hold (every entry that
+    /// was not an exact zero in some Jacobian so far, and the diagonal); `None` before the
+    /// first of its Jacobians, the factors then holding all of `kept`
+    held: Option<Vec<bool>>,
     /// the γh each slot holds (NaN: none)
     factored_gh: [f64; 2],
     /// the slot the stages solve with
@@ -337,6 +348,9 @@ impl Rosenbrock {
                 let lu = SparseLu::new(&kept);
                 [lu.clone(), lu]
             },
+            diagonal: (0..n).flat_map(|r| kept.row(r).iter().map(move |&c| c == r)).collect(),
+            kept,
+            held: None,
             factored_gh: [f64::NAN; 2],
             slot: 0,
             jac_age: 0,
@@ -411,6 +425,35 @@ impl Rosenbrock {
         self.jac_valid = true;
         self.jac_age = 0;
         self.factored_gh = [f64::NAN; 2];
+    }
+
+    /// After a fresh Jacobian (offline: [`Rosenbrock::advance`]): the factors leave out the
+    /// entries that were exact zeros in every Jacobian so far, so that they and their fill
+    /// cost nothing in the factorisations and solves (a coolant cell's dependence on its
+    /// downstream neighbour, declared for reversed flow, is one while the flow runs forward).
+    /// The matrices are the same, so are the results up to rounding. An entry that turns
+    /// non-zero is taken in for good, with a new analysis of the structure (an allocation:
+    /// not in the real-time steps, whose factors keep the whole pattern).
+    fn hold_nonzeros(&mut self) {
+        let vals = self.jac.values();
+        let grows = match &self.held {
+            None => vals.iter().zip(&self.diagonal).any(|(&v, &d)| v == 0.0 && !d),
+            Some(h) => h.iter().zip(vals).any(|(&on, &v)| !on && v != 0.0),
+        };
+        let prev = self.held.take();
+        let held: Vec<bool> = vals
+            .iter()
+            .zip(&self.diagonal)
+            .enumerate()
+            .map(|(k, (&v, &d))| d || v != 0.0 || prev.as_ref().is_some_and(|h| h[k]))
+            .collect();
+        if grows {
+            let lu = SparseLu::with_entries(&self.kept, &held);
+            self.lu = [lu.clone(), lu];
+            self.factored_gh = [f64::NAN; 2];
+            self.stats.reanalyses += 1;
+        }
+        self.held = Some(held);
     }
 
     /// Makes I − γhJ the matrix the stages solve with: the slot that holds it already, or
@@ -637,6 +680,7 @@ impl Rosenbrock {
             }
             if !self.jac_valid || self.jac_age >= self.opts.jacobian_max_age {
                 self.refresh_jacobian(sys, t, x);
+                self.hold_nonzeros();
             }
             if let Err(p) = self.factor_for(self.tab.gamma * h) {
                 if h * 0.25 < self.opts.h_min {
@@ -731,12 +775,76 @@ fn combine_in_place(out: &mut [f64], terms: &[&[f64]], coef: &[f64]) {
 mod tests {
     use super::*;
     use crate::test_models::ThermalLadder;
+    use evtms_core::system::StateInfo;
 
     /// A stiff five-mass ladder away from equilibrium, with its integrator.
     fn stiff_ladder() -> (ThermalLadder, Rosenbrock, Vec<f64>) {
         let m = ThermalLadder { capacity: vec![5.0, 1.0, 200.0, 0.5, 30.0], g: 4.0, g0: 2.0, t_env: 300.0 };
         let s = Rosenbrock::new(&m, RosOptions::default());
         (m, s, vec![350.0, 320.0, 310.0, 305.0, 301.0])
+    }
+
+    /// Two perfectly mixed cells in series whose flow can reverse (upwind, as the coolant
+    /// cells): each cell reads its upstream neighbour only, so the pattern declares both
+    /// neighbours and the Jacobian holds an exact zero on the downstream side.
+    struct ReversingCells {
+        /// 1 / residence time \[1/s\]
+        k: f64,
+        /// inflow temperature \[K\]
+        inflow: f64,
+        /// the flow runs from cell 1 to cell 0 (set between intervals)
+        reversed: std::cell::Cell<bool>,
+    }
+
+    impl OdeSystem for ReversingCells {
+        fn len(&self) -> usize {
+            2
+        }
+        fn rhs(&self, _t: f64, x: &[f64], dx: &mut [f64]) {
+            let (k, u) = (self.k, self.inflow);
+            if !self.reversed.get() {
+                dx[0] = k * (u - x[0]);
+                dx[1] = k * (x[0] - x[1]);
+            } else {
+                dx[1] = k * (u - x[1]);
+                dx[0] = k * (x[1] - x[0]);
+            }
+        }
+        fn pattern(&self) -> Pattern {
+            let mut p = Pattern::new(2);
+            p.add(0, 1);
+            p.add(1, 0);
+            p
+        }
+        fn states(&self) -> Vec<StateInfo> {
+            vec![StateInfo::new("a", StateKind::Temperature), StateInfo::new("b", StateKind::Temperature)]
+        }
+    }
+
+    /// The factors leave out the downstream entry while it is zero and take the other one in
+    /// when the flow reverses (one new analysis each), and the solution stays the analytic
+    /// one of both phases.
+    #[test]
+    fn exact_zeros_are_left_out_of_the_factors_and_taken_in_when_they_turn_non_zero() {
+        let m = ReversingCells { k: 2.0, inflow: 300.0, reversed: false.into() };
+        let opts = RosOptions { rtol: 1e-9, atol_scale: 1e-6, jacobian_max_age: 1, ..RosOptions::default() };
+        let mut s = Rosenbrock::new(&m, opts);
+        let (x0, u, k) = ([340.0, 320.0], 300.0, 2.0);
+        let mut x = x0.to_vec();
+        s.advance(&m, 0.0, &mut x, 1.0, |_, _, _, _| {}).unwrap();
+        assert_eq!(s.stats.reanalyses, 1, "the downstream entry left out");
+        assert_eq!(s.held.as_deref(), Some(&[true, false, true, true][..]), "row 0 reads cell 1 nowhere");
+        let e = (-k * 1.0f64).exp();
+        let a1 = u + (x0[0] - u) * e;
+        let b1 = u + e * ((x0[1] - u) + k * (x0[0] - u) * 1.0);
+        assert!((x[0] - a1).abs() < 1e-6 && (x[1] - b1).abs() < 1e-6, "{x:?} vs {a1} {b1}");
+        m.reversed.set(true);
+        s.advance(&m, 1.0, &mut x, 2.0, |_, _, _, _| {}).unwrap();
+        assert_eq!(s.stats.reanalyses, 2, "taken in when the flow reversed");
+        assert_eq!(s.held.as_deref(), Some(&[true; 4][..]), "once in, never out again");
+        let b2 = u + (b1 - u) * e;
+        let a2 = u + e * ((a1 - u) + k * (b1 - u) * 1.0);
+        assert!((x[0] - a2).abs() < 1e-6 && (x[1] - b2).abs() < 1e-6, "{x:?} vs {a2} {b2}");
     }
 
     /// Steps of alternating size with one Jacobian: the third step's γh was factorised two

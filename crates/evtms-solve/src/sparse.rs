@@ -143,6 +143,55 @@ fn min_degree_order(p: &Pattern) -> Vec<usize> {
 impl SparseLu {
     /// Analyses `pattern` (ordering and symbolic fill); values start at zero.
     pub fn new(pattern: &Pattern) -> Self {
+        Self::analyse(pattern)
+    }
+
+    /// As [`SparseLu::new`] with only the entries of `pattern` that `keep` flags (one flag
+    /// per entry, row-major) in the ordering, the fill and the factors; [`SparseLu::load`]
+    /// still takes the values of all of `pattern` and leaves the others out. For a matrix
+    /// known to be zero there (the factors are then those of the whole matrix, up to
+    /// rounding), or an approximation of it. The diagonal is always in the factors.
+    pub fn with_entries(pattern: &Pattern, keep: &[bool]) -> Self {
+        assert_eq!(keep.len(), pattern.nnz(), "one flag per entry");
+        let n = pattern.len();
+        let mut sub = Pattern::new(n);
+        let mut k = 0;
+        for r in 0..n {
+            for &c in pattern.row(r) {
+                if keep[k] {
+                    sub.add(r, c);
+                }
+                k += 1;
+            }
+        }
+        let mut lu = Self::analyse(&sub);
+        // the map over all of `pattern`: an entry left out goes to the slot past the factors
+        // (written by `load`, read by nothing), so that `load` stays one pass without a branch
+        let mut iperm = vec![0; n];
+        for (k, &o) in lu.perm.iter().enumerate() {
+            iperm[o] = k;
+        }
+        let trash = lu.cols.len();
+        let mut map = Vec::with_capacity(pattern.nnz());
+        let mut k = 0;
+        for r in 0..n {
+            for &c in pattern.row(r) {
+                map.push(if keep[k] { lu.position(iperm[r], iperm[c]) } else { trash });
+                k += 1;
+            }
+        }
+        lu.map = map;
+        lu.vals.push(0.0);
+        lu
+    }
+
+    /// Where the entry (`r`, `c`) of the permuted matrix is stored in `vals`.
+    fn position(&self, r: usize, c: usize) -> usize {
+        let s = &self.cols[self.row_ptr[r]..self.row_ptr[r + 1]];
+        self.row_ptr[r] + s.binary_search(&c).expect("entry in filled pattern")
+    }
+
+    fn analyse(pattern: &Pattern) -> Self {
         let n = pattern.len();
         let perm = min_degree_order(pattern);
         let mut iperm = vec![0; n];
@@ -259,7 +308,8 @@ impl SparseLu {
         let (rp, cols, diag) = (&self.row_ptr, &self.cols32, &self.diag);
         let vals = &mut self.vals;
         let w = &mut self.work;
-        debug_assert!(cols.iter().all(|&c| (c as usize) < self.n) && rp[self.n] == vals.len());
+        // `vals` may end with the slot of the entries left out (`with_entries`)
+        debug_assert!(cols.iter().all(|&c| (c as usize) < self.n) && vals.len() - rp[self.n] <= 1);
         for i in 0..self.n {
             let (a, b, d) = (rp[i], rp[i + 1], diag[i]);
             // SAFETY: the symbolic factorisation built `rp`, `diag` and `cols` so that every
@@ -357,6 +407,53 @@ mod tests {
             }
         }
         y
+    }
+
+    #[test]
+    fn entries_left_out_are_zeros_of_the_matrix_or_an_approximation_of_it() {
+        // a ring in both directions with a spoke: the backward ring entries carry zeros
+        let n = 8;
+        let mut pat = Pattern::new(n);
+        for i in 0..n {
+            pat.add(i, (i + 1) % n);
+            pat.add(i, (i + n - 1) % n);
+            pat.add(i, 0);
+        }
+        let backward = |r: usize, c: usize| c == (r + n - 1) % n && c != 0;
+        let (mut vals, mut keep) = (Vec::new(), Vec::new());
+        for r in 0..n {
+            for &c in pat.row(r) {
+                let zero = backward(r, c);
+                vals.push(if r == c {
+                    6.0 + r as f64
+                } else if zero {
+                    0.0
+                } else {
+                    -1.0 - 0.1 * (r + c) as f64
+                });
+                keep.push(!zero);
+            }
+        }
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos() + 2.0).collect();
+        // factors of `loaded` solve the matrix `vals` for x
+        let solves = |lu: &mut SparseLu, loaded: &[f64]| {
+            lu.load(loaded, 1.0, 0.0);
+            lu.factor().unwrap();
+            let mut b = dense_mul(n, &pat, &vals, &x);
+            lu.solve(&mut b);
+            (0..n).all(|i| (b[i] - x[i]).abs() < 1e-13)
+        };
+        let mut full = SparseLu::new(&pat);
+        let mut part = SparseLu::with_entries(&pat, &keep);
+        assert!(part.factor_nnz() < full.factor_nnz(), "{} vs {}", part.factor_nnz(), full.factor_nnz());
+        assert!(solves(&mut full, &vals) && solves(&mut part, &vals));
+        // a value left out that is not zero: the factors are of the matrix without it (the
+        // value goes nowhere), so they solve that matrix and not the full one
+        let k = vals.iter().position(|&v| v == 0.0).unwrap();
+        let mut with = vals.clone();
+        with[k] = 0.5;
+        assert!(solves(&mut part, &with), "the value left out changed the factors");
+        assert!(!solves(&mut full, &with), "the full factors take it in");
     }
 
     #[test]

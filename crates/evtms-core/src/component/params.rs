@@ -192,7 +192,7 @@ pub enum ParamValue {
     /// a list of names
     Names(Vec<String>),
     /// a map read from a file
-    Map(Grid2),
+    Map(Box<Grid2>),
 }
 
 /// A parameter problem, naming the key (the reader adds file and line).

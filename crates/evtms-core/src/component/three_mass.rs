@@ -537,7 +537,7 @@ impl<E: Exchange> ThreeMassPart<E> {
         let (tb, t_in) = (v.own[0], v.inputs.ambient);
         let (ua0, air_flow) = self.exchange.air_side_at(v, at, 0.5 * (tb + t_in));
         let c = v.air_cp * air_flow;
-        let eps0 = if c > 0.0 { E::AIR_STREAM.effectiveness(ua0 / c) } else { 0.0 };
+        let eps0 = E::AIR_STREAM.effectiveness_of(ua0, c);
         let (ua_fb, ua_ba, _) = self.exchange.exchange_at(v, at, t_in + eps0 * (tb - t_in));
         let tm = ThreeMass {
             k_heat_fluid: self.k_heat_fluid,

@@ -61,7 +61,7 @@ impl Pipe {
 
 /// A pipe's pressure-loss law with its geometry folded into constants once, for the
 /// right-hand side: Δp = (f L/D + ΣK) ½ρv|v|, where the laminar part f L/D ½ρv|v| with
-/// f = 64/Re is written 32 μ L v / D² (no division by Re), and two divisions remain per call.
+/// f = 64/Re is written 32 μ L v / D² (no division by Re); laminar flow needs no division, turbulent one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PipeLoss {
     pipe: Pipe,
@@ -89,15 +89,17 @@ impl PipeLoss {
         let dynamic = 0.5 * rho * v * s;
         let minor = self.pipe.minor_loss * dynamic;
         let laminar = self.lam * mu * v;
-        let re = rho * s * self.pipe.diameter / mu;
-        if re <= RE_LAMINAR {
+        // Re μ: the regime is decided and Blasius's Re^(−1/4) = (μ / ρ|v|D)^(1/4) computed with
+        // one division (the divisions and roots of the hoses were a tenth of a right-hand side)
+        let re_mu = rho * s * self.pipe.diameter;
+        if re_mu <= RE_LAMINAR * mu {
             return laminar + minor;
         }
-        let turbulent = 0.3164 / re.sqrt().sqrt() * self.l_over_d * dynamic;
-        if re >= RE_TURBULENT {
+        let turbulent = 0.3164 * (mu / re_mu).sqrt().sqrt() * self.l_over_d * dynamic;
+        if re_mu >= RE_TURBULENT * mu {
             return turbulent + minor;
         }
-        let u = (re - RE_LAMINAR) * (1.0 / (RE_TURBULENT - RE_LAMINAR));
+        let u = (re_mu / mu - RE_LAMINAR) * (1.0 / (RE_TURBULENT - RE_LAMINAR));
         let w = u * u * (3.0 - 2.0 * u);
         (1.0 - w) * laminar + w * turbulent + minor
     }

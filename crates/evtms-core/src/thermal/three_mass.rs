@@ -64,7 +64,23 @@ impl AirStream {
     pub fn effectiveness(self, ntu: f64) -> f64 {
         match self {
             AirStream::Mixed => ntu / (1.0 + ntu),
-            AirStream::Crossing => -(-ntu).exp_m1(),
+            // 1 − e^(−NTU) rather than −expm1(−NTU): the absolute error stays below 2.2e-16
+            // (what the heat ε ṁ c_p ΔT needs), and glibc's expm1 costs about four times its
+            // exp (a tenth of a run's time at 16 calls per right-hand side, `validation.md`)
+            AirStream::Crossing => 1.0 - (-ntu).exp(),
+        }
+    }
+    /// Effectiveness of conductance `ua` \[W/K\] on an air stream of capacity flow `c` \[W/K\]
+    /// (no stream, `c` = 0: nothing leaves by the air, 0) \[-\]. The effectiveness at
+    /// NTU = ua/c, with one division (the mixed volume's ua/(ua + c), not NTU/(1 + NTU)).
+    #[inline]
+    pub fn effectiveness_of(self, ua: f64, c: f64) -> f64 {
+        if c <= 0.0 {
+            return 0.0;
+        }
+        match self {
+            AirStream::Mixed => ua / (ua + c),
+            AirStream::Crossing => 1.0 - (-ua / c).exp(),
         }
     }
 }
@@ -76,7 +92,7 @@ impl ThreeMass {
     #[inline]
     pub fn quasi_static(&self, t_f: f64, t_b: f64, p: f64, t_air_in: f64, stream: AirStream) -> (ThreeMassFlows, f64) {
         let c = self.air_capacity_flow;
-        let eps = if c > 0.0 { stream.effectiveness(self.ua_body_air / c) } else { 0.0 };
+        let eps = stream.effectiveness_of(self.ua_body_air, c);
         let t_out = t_air_in + eps * (t_b - t_air_in);
         let air_out = eps * c * (t_b - t_air_in);
         let q_fb = self.ua_fluid_body * (t_f - t_b);
@@ -116,6 +132,21 @@ mod tests {
         // everything generated either stays in a mass or leaves with the air
         assert!((f.fluid + f.body + f.air + f.air_out - 1500.0).abs() < 1e-9);
         assert!((f.air_out - 2.0 * 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn effectiveness_of_a_conductance_is_the_effectiveness_at_its_ntu() {
+        for s in [AirStream::Mixed, AirStream::Crossing] {
+            for (ua, c) in [(5.0, 2.0), (3500.0, 900.0), (1e-9, 50.0), (40.0, 1e-6), (0.0, 3.0)] {
+                let (e, want) = (s.effectiveness_of(ua, c), s.effectiveness(ua / c));
+                assert!((e - want).abs() <= 4e-16 * want.max(1e-300) + 2.3e-16, "{s:?} {ua} {c}: {e} vs {want}");
+                assert!((0.0..=1.0).contains(&e));
+            }
+            // no stream: nothing leaves by the air
+            assert_eq!(s.effectiveness_of(5.0, 0.0), 0.0);
+        }
+        // the cross-flow limit: ε → 1 − e^(−NTU) exactly at NTU = 1
+        assert!((AirStream::Crossing.effectiveness_of(2.0, 2.0) - (1.0 - (-1f64).exp())).abs() < 1e-16);
     }
 
     #[test]
