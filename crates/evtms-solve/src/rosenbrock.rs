@@ -286,6 +286,11 @@ pub struct Rosenbrock {
     /// was not an exact zero in some Jacobian so far, and the diagonal); `None` before the
     /// first of its Jacobians, the factors then holding all of `kept`
     held: Option<Vec<bool>>,
+    /// whether `lu` holds factors without some entries of `kept` (`held`), the factors of all
+    /// of `kept` then being set aside in `spare`
+    reduced: bool,
+    /// the factors not in use: those of all of `kept` while `lu` holds reduced ones
+    spare: Option<[SparseLu; 2]>,
     /// the γh each slot holds (NaN: none)
     factored_gh: [f64; 2],
     /// the slot the stages solve with
@@ -351,6 +356,8 @@ impl Rosenbrock {
             diagonal: (0..n).flat_map(|r| kept.row(r).iter().map(move |&c| c == r)).collect(),
             kept,
             held: None,
+            reduced: false,
+            spare: None,
             factored_gh: [f64::NAN; 2],
             slot: 0,
             jac_age: 0,
@@ -433,13 +440,21 @@ impl Rosenbrock {
     /// downstream neighbour, declared for reversed flow, is one while the flow runs forward).
     /// The matrices are the same, so are the results up to rounding. An entry that turns
     /// non-zero is taken in for good, with a new analysis of the structure (an allocation:
-    /// not in the real-time steps, whose factors keep the whole pattern).
+    /// not in the real-time steps, whose factors keep the whole pattern; after an offline
+    /// run they swap its factors back in, [`Rosenbrock::whole_pattern`]).
     fn hold_nonzeros(&mut self) {
         let vals = self.jac.values();
         let grows = match &self.held {
             None => vals.iter().zip(&self.diagonal).any(|(&v, &d)| v == 0.0 && !d),
             Some(h) => h.iter().zip(vals).any(|(&on, &v)| !on && v != 0.0),
         };
+        if !grows {
+            // the factors hold every non-zero already (allocated once, at the first Jacobian)
+            if self.held.is_none() {
+                self.held = Some(vec![true; vals.len()]);
+            }
+            return;
+        }
         let prev = self.held.take();
         let held: Vec<bool> = vals
             .iter()
@@ -447,13 +462,30 @@ impl Rosenbrock {
             .enumerate()
             .map(|(k, (&v, &d))| d || v != 0.0 || prev.as_ref().is_some_and(|h| h[k]))
             .collect();
-        if grows {
-            let lu = SparseLu::with_entries(&self.kept, &held);
-            self.lu = [lu.clone(), lu];
-            self.factored_gh = [f64::NAN; 2];
-            self.stats.reanalyses += 1;
+        let lu = SparseLu::with_entries(&self.kept, &held);
+        let before = std::mem::replace(&mut self.lu, [lu.clone(), lu]);
+        if !self.reduced {
+            // the factors of the whole pattern, set aside for the other paths
+            self.spare = Some(before);
         }
+        self.reduced = true;
+        self.factored_gh = [f64::NAN; 2];
+        self.stats.reanalyses += 1;
         self.held = Some(held);
+    }
+
+    /// The factors of the whole pattern back in use (a swap, no allocation) before a path
+    /// other than [`Rosenbrock::advance`] loads a Jacobian: those paths do not check the
+    /// values for zeros, so their factors must hold every entry.
+    #[inline]
+    fn whole_pattern(&mut self) {
+        if self.reduced {
+            let spare = self.spare.as_mut().expect("reduced factors keep the whole ones aside");
+            std::mem::swap(&mut self.lu, spare);
+            self.reduced = false;
+            self.held = None;
+            self.factored_gh = [f64::NAN; 2];
+        }
     }
 
     /// Makes I − γhJ the matrix the stages solve with: the slot that holds it already, or
@@ -550,6 +582,7 @@ impl Rosenbrock {
         h: f64,
         with_ft: bool,
     ) -> bool {
+        self.whole_pattern();
         sys.rhs(t, x, &mut self.f0);
         self.stats.rhs_evals += 1;
         if with_ft {
@@ -609,6 +642,7 @@ impl Rosenbrock {
     /// Evaluates the whole Jacobian at (t, x) and factorises I − γhJ now (setup, outside a
     /// real-time loop).
     pub fn prepare<S: OdeSystem + ?Sized>(&mut self, sys: &S, t: f64, x: &[f64], h: f64) -> Result<(), SolveError> {
+        self.whole_pattern();
         sys.rhs(t, x, &mut self.f0);
         self.stats.rhs_evals += 1;
         self.refresh_jacobian(sys, t, x);
@@ -627,6 +661,7 @@ impl Rosenbrock {
         h: f64,
         fresh_jacobian: bool,
     ) -> Result<f64, SolveError> {
+        self.whole_pattern();
         sys.rhs(t, x, &mut self.f0);
         self.stats.rhs_evals += 1;
         // autonomous use: no f_t (the steady-state and fixed-step users hold their inputs)
@@ -845,6 +880,30 @@ mod tests {
         let b2 = u + (b1 - u) * e;
         let a2 = u + e * ((a1 - u) + k * (b1 - u) * 1.0);
         assert!((x[0] - a2).abs() < 1e-6 && (x[1] - b2).abs() < 1e-6, "{x:?} vs {a2} {b2}");
+    }
+
+    /// A fixed step after an offline run whose factors left an entry out: the step takes the
+    /// whole pattern's factors, and so the result of a fresh integrator, to the bit, even
+    /// when the entry left out has turned non-zero meanwhile.
+    #[test]
+    fn a_fixed_step_after_an_offline_run_factorises_the_whole_pattern() {
+        let m = ReversingCells { k: 2.0, inflow: 300.0, reversed: false.into() };
+        let mut s = Rosenbrock::new(&m, RosOptions { jacobian_max_age: 1, ..RosOptions::default() });
+        let mut x = vec![340.0, 320.0];
+        s.advance(&m, 0.0, &mut x, 1.0, |_, _, _, _| {}).unwrap();
+        assert!(s.reduced, "the downstream entry was left out");
+        m.reversed.set(true);
+        let mut fresh = Rosenbrock::new(&m, RosOptions::default());
+        let mut y = x.clone();
+        s.step_fixed(&m, 1.0, &mut x, 5.0, true).unwrap();
+        fresh.step_fixed(&m, 1.0, &mut y, 5.0, true).unwrap();
+        assert!(!s.reduced && s.held.is_none());
+        for (a, b) in x.iter().zip(&y) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+        }
+        // and back offline: the zeros are decided anew (now the other neighbour's)
+        s.advance(&m, 6.0, &mut x, 7.0, |_, _, _, _| {}).unwrap();
+        assert_eq!(s.held.as_deref(), Some(&[true, true, false, true][..]));
     }
 
     /// Steps of alternating size with one Jacobian: the third step's γh was factorised two

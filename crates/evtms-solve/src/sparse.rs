@@ -150,7 +150,8 @@ impl SparseLu {
     /// per entry, row-major) in the ordering, the fill and the factors; [`SparseLu::load`]
     /// still takes the values of all of `pattern` and leaves the others out. For a matrix
     /// known to be zero there (the factors are then those of the whole matrix, up to
-    /// rounding), or an approximation of it. The diagonal is always in the factors.
+    /// rounding), or an approximation of it. The diagonal is always in the factors, its
+    /// values loaded, whatever its flag.
     pub fn with_entries(pattern: &Pattern, keep: &[bool]) -> Self {
         assert_eq!(keep.len(), pattern.nnz(), "one flag per entry");
         let n = pattern.len();
@@ -158,7 +159,7 @@ impl SparseLu {
         let mut k = 0;
         for r in 0..n {
             for &c in pattern.row(r) {
-                if keep[k] {
+                if keep[k] || r == c {
                     sub.add(r, c);
                 }
                 k += 1;
@@ -176,7 +177,7 @@ impl SparseLu {
         let mut k = 0;
         for r in 0..n {
             for &c in pattern.row(r) {
-                map.push(if keep[k] { lu.position(iperm[r], iperm[c]) } else { trash });
+                map.push(if keep[k] || r == c { lu.position(iperm[r], iperm[c]) } else { trash });
                 k += 1;
             }
         }
@@ -447,6 +448,17 @@ mod tests {
         let mut part = SparseLu::with_entries(&pat, &keep);
         assert!(part.factor_nnz() < full.factor_nnz(), "{} vs {}", part.factor_nnz(), full.factor_nnz());
         assert!(solves(&mut full, &vals) && solves(&mut part, &vals));
+        // the diagonal is loaded whatever its flag (each load replaces the last)
+        let mut k = 0;
+        let mut no_diag = keep.clone();
+        for r in 0..n {
+            for &c in pat.row(r) {
+                no_diag[k] &= r != c;
+                k += 1;
+            }
+        }
+        let mut d = SparseLu::with_entries(&pat, &no_diag);
+        assert!((0..3).all(|_| solves(&mut d, &vals)), "a diagonal left out by its flag");
         // a value left out that is not zero: the factors are of the matrix without it (the
         // value goes nowhere), so they solve that matrix and not the full one
         let k = vals.iter().position(|&v| v == 0.0).unwrap();

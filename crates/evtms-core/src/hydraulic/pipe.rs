@@ -61,7 +61,8 @@ impl Pipe {
 
 /// A pipe's pressure-loss law with its geometry folded into constants once, for the
 /// right-hand side: Δp = (f L/D + ΣK) ½ρv|v|, where the laminar part f L/D ½ρv|v| with
-/// f = 64/Re is written 32 μ L v / D² (no division by Re); laminar flow needs no division, turbulent one.
+/// f = 64/Re is written 32 μ L v / D² (no division by Re); laminar flow needs no division,
+/// turbulent flow one, the transition between them two.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PipeLoss {
     pipe: Pipe,

@@ -75,12 +75,14 @@ impl AirStream {
     /// NTU = ua/c, with one division (the mixed volume's ua/(ua + c), not NTU/(1 + NTU)).
     #[inline]
     pub fn effectiveness_of(self, ua: f64, c: f64) -> f64 {
-        if c <= 0.0 {
-            return 0.0;
-        }
-        match self {
-            AirStream::Mixed => ua / (ua + c),
-            AirStream::Crossing => 1.0 - (-ua / c).exp(),
+        // as `c > 0` guarded the effectiveness at NTU before: no stream (or a NaN one), none
+        if c > 0.0 {
+            match self {
+                AirStream::Mixed => ua / (ua + c),
+                AirStream::Crossing => 1.0 - (-ua / c).exp(),
+            }
+        } else {
+            0.0
         }
     }
 }
@@ -144,6 +146,7 @@ mod tests {
             }
             // no stream: nothing leaves by the air
             assert_eq!(s.effectiveness_of(5.0, 0.0), 0.0);
+            assert_eq!(s.effectiveness_of(5.0, f64::NAN), 0.0);
         }
         // the cross-flow limit: ε → 1 − e^(−NTU) exactly at NTU = 1
         assert!((AirStream::Crossing.effectiveness_of(2.0, 2.0) - (1.0 - (-1f64).exp())).abs() < 1e-16);
