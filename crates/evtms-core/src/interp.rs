@@ -36,6 +36,21 @@ pub enum TableError {
         /// offending value
         next: f64,
     },
+    /// Two neighbouring axis points too close (or too far apart) for the width of their cell
+    /// and its inverse to be finite, non-zero numbers: a look-up could not place a value in it.
+    #[error(
+        "axis `{axis}`: the cell from {prev} to {next} (index {index}) is too narrow or too wide to interpolate in"
+    )]
+    CellWidth {
+        /// axis name
+        axis: String,
+        /// index of the cell's upper point
+        index: usize,
+        /// lower point
+        prev: f64,
+        /// upper point
+        next: f64,
+    },
     /// Value array does not match the axes.
     #[error("table has {found} values, expected {expected} ({rows} × {cols})")]
     Shape {
@@ -80,6 +95,11 @@ fn check_axis(name: &str, axis: &[f64]) -> Result<(), TableError> {
                 prev: axis[i - 1],
                 next: axis[i],
             });
+        }
+        // the look-ups multiply by 1 / width (a subnormal width has an infinite inverse)
+        let w = axis[i] - axis[i - 1];
+        if !w.is_finite() || !(1.0 / w).is_normal() {
+            return Err(TableError::CellWidth { axis: name.to_string(), index: i, prev: axis[i - 1], next: axis[i] });
         }
     }
     Ok(())
@@ -408,6 +428,14 @@ mod tests {
     #[test]
     fn grid2_rejects_bad_axes_and_shapes() {
         assert!(matches!(Grid2::new(vec![0.0], vec![0.0, 1.0], vec![0.0, 0.0]), Err(TableError::TooShort { .. })));
+        // cells a look-up cannot divide: a subnormal width (infinite inverse), an infinite one
+        for axis in [vec![0.0, 1e-320, 1.0], vec![-1e308, 1e308]] {
+            assert!(matches!(
+                Table1::new(axis.clone(), vec![0.0; axis.len()]),
+                Err(TableError::CellWidth { index: 1, .. })
+            ));
+        }
+        assert!(Table1::new(vec![0.0, 1e-300, 1.0], vec![0.0; 3]).is_ok(), "narrow but normal");
         assert!(matches!(
             Grid2::new(vec![0.0, 0.0], vec![0.0, 1.0], vec![0.0; 4]),
             Err(TableError::NotIncreasing { .. })
