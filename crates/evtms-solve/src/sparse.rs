@@ -143,7 +143,7 @@ fn min_degree_order(p: &Pattern) -> Vec<usize> {
 impl SparseLu {
     /// Analyses `pattern` (ordering and symbolic fill); values start at zero.
     pub fn new(pattern: &Pattern) -> Self {
-        Self::analyse(pattern)
+        Self::with_entries(pattern, &vec![true; pattern.nnz()])
     }
 
     /// As [`SparseLu::new`] with only the entries of `pattern` that `keep` flags (one flag
@@ -155,46 +155,20 @@ impl SparseLu {
     pub fn with_entries(pattern: &Pattern, keep: &[bool]) -> Self {
         assert_eq!(keep.len(), pattern.nnz(), "one flag per entry");
         let n = pattern.len();
+        // the entries the factors hold, and each entry's flag by (row, column)
         let mut sub = Pattern::new(n);
+        let mut held = Vec::with_capacity(keep.len());
         let mut k = 0;
         for r in 0..n {
             for &c in pattern.row(r) {
-                if keep[k] || r == c {
+                held.push(keep[k] || r == c);
+                if held[k] {
                     sub.add(r, c);
                 }
                 k += 1;
             }
         }
-        let mut lu = Self::analyse(&sub);
-        // the map over all of `pattern`: an entry left out goes to the slot past the factors
-        // (written by `load`, read by nothing), so that `load` stays one pass without a branch
-        let mut iperm = vec![0; n];
-        for (k, &o) in lu.perm.iter().enumerate() {
-            iperm[o] = k;
-        }
-        let trash = lu.cols.len();
-        let mut map = Vec::with_capacity(pattern.nnz());
-        let mut k = 0;
-        for r in 0..n {
-            for &c in pattern.row(r) {
-                map.push(if keep[k] || r == c { lu.position(iperm[r], iperm[c]) } else { trash });
-                k += 1;
-            }
-        }
-        lu.map = map;
-        lu.vals.push(0.0);
-        lu
-    }
-
-    /// Where the entry (`r`, `c`) of the permuted matrix is stored in `vals`.
-    fn position(&self, r: usize, c: usize) -> usize {
-        let s = &self.cols[self.row_ptr[r]..self.row_ptr[r + 1]];
-        self.row_ptr[r] + s.binary_search(&c).expect("entry in filled pattern")
-    }
-
-    fn analyse(pattern: &Pattern) -> Self {
-        let n = pattern.len();
-        let perm = min_degree_order(pattern);
+        let perm = min_degree_order(&sub);
         let mut iperm = vec![0; n];
         for (k, &o) in perm.iter().enumerate() {
             iperm[o] = k;
@@ -205,7 +179,7 @@ impl SparseLu {
         let mut cols = Vec::new();
         let mut diag = Vec::with_capacity(n);
         for i in 0..n {
-            let mut row: BTreeSet<usize> = pattern.row(perm[i]).iter().map(|&c| iperm[c]).collect();
+            let mut row: BTreeSet<usize> = sub.row(perm[i]).iter().map(|&c| iperm[c]).collect();
             row.insert(i);
             let mut start = 0;
             while let Some(&k) = row.range(start..i).next() {
@@ -227,17 +201,21 @@ impl SparseLu {
             let s = &cols[row_ptr[r]..row_ptr[r + 1]];
             row_ptr[r] + s.binary_search(&c).expect("entry in filled pattern")
         };
+        let nnz = cols.len();
+        // the map over all of `pattern`: an entry left out goes to the slot past the factors
+        // (written by `load`, read by nothing), so that `load` stays one pass without a branch
         let mut map = Vec::with_capacity(pattern.nnz());
+        let mut k = 0;
         for r in 0..n {
             for &c in pattern.row(r) {
-                map.push(find(iperm[r], iperm[c], &row_ptr, &cols));
+                map.push(if held[k] { find(iperm[r], iperm[c], &row_ptr, &cols) } else { nnz });
+                k += 1;
             }
         }
         let diag_orig = (0..n).map(|o| diag[iperm[o]]).collect();
-        let nnz = cols.len();
         assert!(n < u32::MAX as usize && nnz < u32::MAX as usize, "dimension");
         let mut mapped = vec![false; nnz];
-        for &p in &map {
+        for &p in map.iter().filter(|&&p| p < nnz) {
             assert!(!mapped[p], "a pattern entry twice");
             mapped[p] = true;
         }
@@ -253,7 +231,7 @@ impl SparseLu {
             cols,
             cols32,
             diag,
-            vals: vec![0.0; nnz],
+            vals: vec![0.0; nnz + 1],
             inv_diag: vec![0.0; n],
             work: vec![0.0; n],
             map,
@@ -309,8 +287,8 @@ impl SparseLu {
         let (rp, cols, diag) = (&self.row_ptr, &self.cols32, &self.diag);
         let vals = &mut self.vals;
         let w = &mut self.work;
-        // `vals` may end with the slot of the entries left out (`with_entries`)
-        debug_assert!(cols.iter().all(|&c| (c as usize) < self.n) && vals.len() - rp[self.n] <= 1);
+        // `vals` ends with the slot of the entries left out (`with_entries`)
+        debug_assert!(cols.iter().all(|&c| (c as usize) < self.n) && vals.len() == rp[self.n] + 1);
         for i in 0..self.n {
             let (a, b, d) = (rp[i], rp[i + 1], diag[i]);
             // SAFETY: the symbolic factorisation built `rp`, `diag` and `cols` so that every

@@ -79,7 +79,7 @@ impl AirStream {
         if c > 0.0 {
             match self {
                 AirStream::Mixed => ua / (ua + c),
-                AirStream::Crossing => 1.0 - (-ua / c).exp(),
+                AirStream::Crossing => self.effectiveness(ua / c),
             }
         } else {
             0.0
