@@ -2,10 +2,14 @@
 //! steal does not disturb, unlike the criterion timings of `benches/coupled.rs`:
 //! `rhs_count rhs` builds B3 and evaluates its right-hand side 10 000 times at t = 100 s;
 //! `rhs_count states` counts its states by kind;
-//! `rhs_count wltc [N]` runs B3 over WLTC once (or N times); `rhs_count ambient N` N times at
-//! ambients 45, 44, … °C; `rhs_count table HZ` runs B3's
+//! `rhs_count wltc [N]` runs B3 over WLTC once (or N times; `RHS_COUNT_STATS=1` adds the
+//! integrator's counters on stderr); `rhs_count ambient N` N times at
+//! ambients 45, 44, … °C; `rhs_count table HZ [WINDOW_S]` runs B3's
 //! TMS alone on the coupled run's TMS inputs tabulated at HZ (what sharing the drive between
-//! the runs of a sweep would run) and prints its cost and its difference from the coupled run.
+//! the runs of a sweep would run) and prints its cost and its difference from the coupled run;
+//! with WINDOW_S, every input averaged over windows of that length (one row at each window's
+//! centre, linearly interpolated between them): how far the TMS's step count falls, and its
+//! results move, when the drive heat's variation within a window is not resolved.
 
 use evtms_core::system::OdeSystem;
 use evtms_io::cycles::load_cycle;
@@ -58,6 +62,9 @@ fn main() {
                     "wltc: motor max {:.6} °C; {} input intervals, {} steps, {} rejected, {} samples",
                     r.summary.motor_temp_max_c, r.report.intervals, s.steps, s.rejected, r.report.samples
                 );
+                if std::env::var_os("RHS_COUNT_STATS").is_some() {
+                    eprintln!("{:?}", r.report.stats);
+                }
             }
         }
         "ambient" => {
@@ -87,8 +94,13 @@ fn main() {
             let t = std::time::Instant::now();
             let reference = run(&b3, &vehicle, &wltc, &cond, &mut NullSink).expect("coupled run").summary;
             let dt_ref = t.elapsed().as_secs_f64();
+            let window_s: Option<f64> = std::env::args().nth(3).and_then(|s| s.parse().ok());
+            let rows = match window_s {
+                Some(w) => window_means(&mem.rows, (w * hz).round().max(1.0) as usize),
+                None => mem.rows.clone(),
+            };
             let mut text = mem.columns.join(",") + "\n";
-            for r in &mem.rows {
+            for r in &rows {
                 text += &(r.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(",") + "\n");
             }
             let table = evtms_io::tms_inputs::parse_tms_inputs("wltc", &text, cond.ambient_c, &heat).expect("table");
@@ -96,7 +108,7 @@ fn main() {
             let r = evtms_study::run::run_table(&b3, &table, "wltc", &cond, &mut NullSink).expect("table run").summary;
             let dt = t.elapsed().as_secs_f64();
             println!(
-                "table at {hz} Hz: {} rows, {} steps (coupled {}), {:.1} ms (coupled {:.1} ms); motor max {:.4} vs {:.4} °C, \
+                "table at {hz} Hz (window {window_s:?} s): {} rows, {} steps (coupled {}), {:.1} ms (coupled {:.1} ms); motor max {:.4} vs {:.4} °C, \
                  inverter max {:.4} vs {:.4} °C, drive heat {:.2} vs {:.2} kJ, pump {:.3} vs {:.3} kJ",
                 table.time.len(),
                 r.solver.steps,
@@ -118,4 +130,32 @@ fn main() {
             std::process::exit(2);
         }
     }
+}
+
+/// The rows (time in column 0) averaged over windows of `w` rows, each mean at its window's
+/// centre, with the first and the last row's times kept so that the table spans the run.
+fn window_means(rows: &[Vec<f64>], w: usize) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    for chunk in rows.chunks(w) {
+        let mut m = vec![0.0; chunk[0].len()];
+        for r in chunk {
+            for (a, v) in m.iter_mut().zip(r) {
+                *a += v / chunk.len() as f64;
+            }
+        }
+        out.push(m);
+    }
+    if let (Some(first), Some(last)) = (rows.first(), rows.last()) {
+        if out[0][0] > first[0] {
+            let mut head = out[0].clone();
+            head[0] = first[0];
+            out.insert(0, head);
+        }
+        if out[out.len() - 1][0] < last[0] {
+            let mut tail = out[out.len() - 1].clone();
+            tail[0] = last[0];
+            out.push(tail);
+        }
+    }
+    out
 }
