@@ -3,7 +3,8 @@
 
 Runs every layout over both cycles with `[radiator.thermal] cells = N` for N = 1, 2, 4, …
 (a copy of resources/components.toml per N) and prints, for each N, the largest change of
-any reported temperature (`evtms run --json` keys ending in `_c`) when N is doubled.
+any reported temperature (`evtms run --json` keys ending in `_c`) when N is doubled, and its
+largest difference from the finest N.
 
 Usage: tools/radiator_cells_convergence.py [EVTMS] [MAX_N]   (default: target/release/evtms, 64)
 """
@@ -58,6 +59,11 @@ for a, b in zip(ns, ns[1:]):
             if d > worst:
                 worst, where = d, f"{case[0]}/{case[1]} {k}"
     print(f"| {a} → {b} | {worst:.3f} | {where} | {runs[a][1][('B3', 'wltc')]} |")
+print()
+fine = runs[ns[-1]][0]
+for a in ns[:-1]:
+    worst, where = max((abs(runs[a][0][case][k] - v), f"{case[0]}/{case[1]} {k}") for case, t in fine.items() for k, v in t.items())
+    print(f"N = {a}: largest difference from N = {ns[-1]}: {worst:.3f} K ({where})")
 print()
 print("| layout/cycle | warmest motor °C at N = " + ", ".join(map(str, ns)) + " | warmest inverter °C |")
 print("|---|---|---|")

@@ -6,8 +6,11 @@
 //! q' = (T_f − T_amb) U' to the air through the body, 1/U = 1/UA_fb + 1/(ε_a C_a),
 //! ε_a = 1 − exp(−UA_ba/C_a) (the air crosses each cell once, unmixed); along the tube
 //! C_c dT_f/dx = −U' (T_f − T_amb), so Q = C_c (1 − exp(−U/C_c)) ΔT_in. For UA_fb → ∞ this is
-//! the ε-NTU cross-flow effectiveness with the coolant mixed and the air unmixed. N upwind
-//! cells replace exp(−NTU) by (1 + NTU/N)^−N: the error falls like 1/N.
+//! the ε-NTU cross-flow effectiveness with the coolant mixed and the air unmixed. Each cell
+//! exchanges at the coolant's mean temperature on that exponential profile
+//! (`ThermalView::channel_mean`, the radiator's body along the path), so every N has the
+//! exact steady state; mixed cells (exchanging at their outlet) had (1 + NTU/N)^−N in place of
+//! exp(−NTU), an error falling like 1/N.
 
 use evtms_core::component::three_mass::{Exchange, ThreeMassPart};
 use evtms_core::component::{HeatSource, ThermalPart, ThermalView};
@@ -23,6 +26,8 @@ struct Constant(f64, f64, f64);
 impl Exchange for Constant {
     fn prepare(&mut self, _ambient: f64) {}
     const AIR_STREAM: AirStream = AirStream::Crossing;
+    // a radiator's core: its temperature follows the coolant's along the tubes
+    const BODY_ALONG_PATH: bool = true;
     fn exchange(&self, _v: &ThermalView, _t_air: f64) -> (f64, f64, f64) {
         (self.0, self.1, self.2)
     }
@@ -47,13 +52,26 @@ fn part(ex: Constant, cells: usize, k_heat_fluid: f64) -> ThreeMassPart<Constant
     }
 }
 
-/// `f(view)` with coolant cells `tf` and bodies `tb`.
+/// The coolant flow of the tests but one \[m³/s\] (about 960 W/K of capacity rate).
+const FLOW: f64 = 2.5e-4;
+
+/// Capacity rate of the coolant at `t` \[K\] and flow `q` \[m³/s\], as the part takes it \[W/K\].
+fn capacity(t: f64, q: f64) -> f64 {
+    Coolant.density(t) * q * Coolant.cp(t)
+}
+
+/// `f(view)` with coolant cells `tf` and bodies `tb` at the flow [`FLOW`].
 fn with_view<R>(tf: &[f64], tb: &[f64], f: impl FnOnce(&ThermalView) -> R) -> R {
+    with_flow(tf, tb, FLOW, f)
+}
+
+/// `f(view)` with coolant cells `tf`, bodies `tb` and flow `q` \[m³/s\].
+fn with_flow<R>(tf: &[f64], tb: &[f64], q: f64, f: impl FnOnce(&ThermalView) -> R) -> R {
     let (mu, u) = (viscosity_table(&Coolant), TmsInputs::idle(AMBIENT));
     let v = ThermalView {
         fluid: tf[0],
         cells: tf,
-        flow: 2.5e-4,
+        flow: q,
         inlet: INLET,
         own: tb,
         coolant: &Coolant,
@@ -67,25 +85,25 @@ fn with_view<R>(tf: &[f64], tb: &[f64], f: impl FnOnce(&ThermalView) -> R) -> R 
     f(&v)
 }
 
-/// Residuals of cell `i`: coolant (advection at capacity rate `cc` from `t_up` plus the
-/// exchange) \[W\] and body rate \[K/s\].
-fn residual(p: &ThreeMassPart<Constant>, tf: &[f64], tb: &[f64], i: usize, t_up: f64, cc: f64) -> [f64; 2] {
+/// Residuals of cell `i`: coolant (advection from `t_up` at the capacity rate of flow `q` at
+/// the cell's temperature, plus the exchange) \[W\] and body rate \[K/s\].
+fn residual(p: &ThreeMassPart<Constant>, tf: &[f64], tb: &[f64], i: usize, t_up: f64, q: f64) -> [f64; 2] {
     let n = p.cells;
     let (mut dx_own, mut dx_cells) = (vec![0.0; n], vec![0.0; n]);
-    with_view(tf, tb, |v| p.rhs_cells(v, 0.0, &mut dx_own, &mut dx_cells));
-    [cc * (t_up - tf[i]) + dx_cells[i], dx_own[i]]
+    with_flow(tf, tb, q, |v| p.rhs_cells(v, 0.0, &mut dx_own, &mut dx_cells));
+    [capacity(tf[i], q) * (t_up - tf[i]) + dx_cells[i], dx_own[i]]
 }
 
-/// Steady state at coolant capacity rate `cc` \[W/K\], cell by cell along the flow (Newton on
-/// each cell's two equations, finite-difference Jacobian of the part's own right-hand side):
+/// Steady state at coolant flow `q` \[m³/s\], cell by cell along the flow (Newton on each
+/// cell's two equations, finite-difference Jacobian of the part's own right-hand side):
 /// (coolant cells, bodies) \[K\].
-fn steady(p: &ThreeMassPart<Constant>, cc: f64) -> (Vec<f64>, Vec<f64>) {
+fn steady(p: &ThreeMassPart<Constant>, q: f64) -> (Vec<f64>, Vec<f64>) {
     let n = p.cells;
     let (mut tf, mut tb) = (vec![INLET; n], vec![INLET; n]);
     let mut t_up = INLET;
     for i in 0..n {
         for _ in 0..4 {
-            let r = residual(p, &tf, &tb, i, t_up, cc);
+            let r = residual(p, &tf, &tb, i, t_up, q);
             let h = 1e-3;
             let mut j = [[0.0; 2]; 2];
             for (k, col) in j.iter_mut().enumerate() {
@@ -95,7 +113,7 @@ fn steady(p: &ThreeMassPart<Constant>, cc: f64) -> (Vec<f64>, Vec<f64>) {
                 } else {
                     b2[i] += h
                 }
-                let r2 = residual(p, &f2, &b2, i, t_up, cc);
+                let r2 = residual(p, &f2, &b2, i, t_up, q);
                 *col = [(r2[0] - r[0]) / h, (r2[1] - r[1]) / h];
             }
             // j[k] is column k: solve J d = −r
@@ -110,10 +128,33 @@ fn steady(p: &ThreeMassPart<Constant>, cc: f64) -> (Vec<f64>, Vec<f64>) {
     (tf, tb)
 }
 
-/// Heat the exchanger passes from coolant to air in steady state \[W\].
-fn duty(p: &ThreeMassPart<Constant>, cc: f64) -> f64 {
-    let (tf, _) = steady(p, cc);
-    cc * (INLET - tf[p.cells - 1])
+/// Heat the exchanger passes from coolant to air in steady state at flow `q` \[W\]: what the
+/// cells' coolant loses along the flow.
+fn duty(p: &ThreeMassPart<Constant>, q: f64) -> f64 {
+    let (tf, _) = steady(p, q);
+    let mut t_up = INLET;
+    let mut lost = 0.0;
+    for &t in &tf {
+        lost += capacity(t, q) * (t_up - t);
+        t_up = t;
+    }
+    lost
+}
+
+/// The same exchanger in closed form, cell by cell: each cell's coolant outlet on the
+/// exponential profile toward the air inlet, T_i − T_amb = (T_{i−1} − T_amb) e^(−U/(N C_i)),
+/// C_i the capacity rate at T_i (solved by fixed point), and the heat its coolant loses \[W\].
+fn duty_exact(u: f64, n: usize, q: f64) -> f64 {
+    let (mut t_up, mut lost) = (INLET, 0.0);
+    for _ in 0..n {
+        let mut t = t_up;
+        for _ in 0..60 {
+            t = AMBIENT + (t_up - AMBIENT) * (-u / (n as f64 * capacity(t, q))).exp();
+        }
+        lost += capacity(t, q) * (t_up - t);
+        t_up = t;
+    }
+    lost
 }
 
 /// ε-NTU of a cross-flow exchanger, coolant mixed, air unmixed: ε relative to C_min.
@@ -128,42 +169,84 @@ fn eps_cross_coolant_mixed(ua: f64, cc: f64, ca: f64) -> f64 {
 }
 
 #[test]
-fn steady_duty_approaches_the_cross_flow_effectiveness_with_an_error_falling_like_one_over_n() {
-    // the radiator at the ARTEMIS peak: UA_ba 3530 W/K, C_air 2900 W/K; coolant 16 l/min
-    // (≈ 960 W/K) and, for the other order of capacities, 60 l/min
+fn every_cell_count_has_the_exact_steady_duty_of_the_cross_flow_exchanger() {
+    // the radiator at the ARTEMIS peak: UA_ba 3530 W/K, C_air 2900 W/K; coolant about 960 W/K
+    // (16 l/min) and, for the other order of capacities, about 3600 W/K (60 l/min)
     let ca = 2900.0;
-    for cc in [960.0, 3600.0] {
+    for q in [FLOW, FLOW * 3600.0 / 960.0] {
         // the body as good as the coolant (UA_fb → ∞): the textbook case
         let ex = Constant(1e9, 3530.0, ca / AIR_CP);
-        let exact = eps_cross_coolant_mixed(3530.0, cc, ca) * cc.min(ca) * (INLET - AMBIENT);
-        let mut errors = Vec::new();
-        for n in [1, 2, 4, 8, 16, 32, 64] {
-            let q = duty(&part(ex.clone(), n, 0.0), cc);
-            errors.push((exact - q) / exact);
-        }
-        // converges from below (mixed cells under-predict), halving with every doubling
-        for w in errors.windows(2) {
-            assert!(w[0] > 0.0 && w[1] > 0.0, "{errors:?}");
-            let ratio = w[0] / w[1];
-            assert!((1.7..2.3).contains(&ratio), "cc {cc}: error ratio {ratio}, {errors:?}");
-        }
-        assert!(errors[6] < 0.005, "{errors:?}");
-        // one cell is the paper's mixed cell: U/(1 + U/C_c)
+        let cc = capacity(INLET, q);
+        let textbook = eps_cross_coolant_mixed(3530.0, cc, ca) * cc.min(ca) * (INLET - AMBIENT);
         let u = 1.0 / (1e-9 + 1.0 / (ca * (1.0 - (-3530.0f64 / ca).exp())));
-        let one = u * cc / (u + cc) * (INLET - AMBIENT);
-        let q1 = duty(&part(ex, 1, 0.0), cc);
-        assert!((q1 - one).abs() < 1e-6 * one, "{q1} {one}");
+        for n in [1, 2, 4, 8, 16, 32, 64] {
+            let got = duty(&part(ex.clone(), n, 0.0), q);
+            let exact = duty_exact(u, n, q);
+
+            assert!((got - exact).abs() < 1e-6 * exact, "q {q} n {n}: {got} against {exact}");
+            // the textbook takes one capacity rate (the coolant's at the inlet); the coolant's
+            // own falls by about 1.5 % along the core
+            assert!((got - textbook).abs() < 2e-2 * textbook, "q {q} n {n}: {got} against the textbook's {textbook}");
+        }
     }
-    // a finite coolant-side conductance in series: Q = C_c (1 − exp(−U/C_c)) ΔT
-    let (ua_fb, ua_ba, cc) = (1500.0, 3530.0, 960.0);
+    // a finite coolant-side conductance in series: Q = C_c (1 − exp(−U/C_c)) ΔT at every N,
+    // where mixed cells had C_c (1 − (1 + U/(N C_c))^−N) ΔT (10 % low at N = 1 here)
+    let (ua_fb, ua_ba) = (1500.0, 3530.0);
     let u = 1.0 / (1.0 / ua_fb + 1.0 / (ca * (1.0 - (-ua_ba / ca).exp())));
-    let exact = cc * (1.0 - (-u / cc).exp()) * (INLET - AMBIENT);
+    let cc = capacity(INLET, FLOW);
+    let mixed_one = cc * (1.0 - 1.0 / (1.0 + u / cc)) * (INLET - AMBIENT);
     for n in [1, 4, 16, 64] {
-        let q = duty(&part(Constant(ua_fb, ua_ba, ca / AIR_CP), n, 0.0), cc);
-        // the N-cell value in closed form: (1 + NTU/N)^−N in place of exp(−NTU)
-        let discrete = cc * (1.0 - (1.0 + u / (cc * n as f64)).powi(-(n as i32))) * (INLET - AMBIENT);
-        assert!((q - discrete).abs() < 1e-6 * exact, "n {n}: {q} {discrete}");
-        assert!(exact - q > 0.0 && (exact - q) / exact < 0.3 / n as f64, "n {n}: {q} {exact}");
+        let got = duty(&part(Constant(ua_fb, ua_ba, ca / AIR_CP), n, 0.0), FLOW);
+        let exact = duty_exact(u, n, FLOW);
+        assert!((got - exact).abs() < 1e-6 * exact, "n {n}: {got} against {exact}");
+        assert!(got > 1.05 * mixed_one, "n {n}: {got} against the mixed cell's {mixed_one}");
+    }
+}
+
+#[test]
+fn the_mean_along_a_channel_gives_its_exact_heat_and_lies_between_inlet_and_outlet() {
+    // a channel at one wall temperature: the outlet on the exponential profile; UA (T̄ − T_w)
+    // must be the heat the coolant loses, C (T_in − T_out), at any NTU
+    let t_wall = 330.0;
+    for q in [1e-7, 1e-5, FLOW, 1e-2] {
+        for ua in [0.1, 10.0, 600.0, 1e5] {
+            let c = capacity(INLET, q);
+            // the capacity is taken at the outlet: iterate the outlet to it
+            let mut t_out = INLET;
+            for _ in 0..60 {
+                t_out = t_wall + (INLET - t_wall) * (-ua / capacity(t_out, q)).exp();
+            }
+            let mean = with_flow(&[t_out], &[t_wall], q, |v| v.channel_mean(ua, 1));
+            let heat = capacity(t_out, q) * (INLET - t_out);
+            assert!((ua * (mean - t_wall) - heat).abs() <= 1e-9 * heat.max(1e-9 * c), "q {q} ua {ua}");
+            assert!(mean >= t_out && mean <= INLET, "q {q} ua {ua}: {mean}");
+        }
+    }
+    // no flow: the cell exchanges at its own temperature (a mixed volume); no conductance and
+    // no flow: no NaN
+    assert_eq!(with_flow(&[340.0], &[t_wall], 0.0, |v| v.channel_mean(600.0, 1)), 340.0);
+    assert_eq!(with_flow(&[340.0], &[t_wall], 0.0, |v| v.channel_mean(0.0, 1)), 340.0);
+}
+
+#[test]
+fn the_inlet_weight_falls_smoothly_from_a_half_to_zero() {
+    use evtms_core::thermal::three_mass::upwind_weight;
+    assert_eq!(upwind_weight(0.0), 0.5);
+    assert_eq!(upwind_weight(f64::INFINITY), 0.0);
+    assert_eq!(upwind_weight(f64::NAN), 0.0);
+    // continuous where the series and the closed form meet, and where 1/N takes over
+    for at in [0.25, 700.0] {
+        let (a, b) = (upwind_weight(at * (1.0 - 1e-12)), upwind_weight(at * (1.0 + 1e-12)));
+        assert!((a - b).abs() < 1e-12, "{at}: {a} {b}");
+    }
+    // decreasing; against an independent evaluation (expm1) across the range
+    let mut last = 0.5;
+    for k in 0..400 {
+        let n = 10f64.powf(-6.0 + k as f64 * 0.025);
+        let w = upwind_weight(n);
+        assert!(w < last || (w - last).abs() < 1e-15, "{n}");
+        assert!((w - (1.0 / n - 1.0 / n.exp_m1())).abs() < 1e-9, "{n}: {w}");
+        last = w;
     }
 }
 
@@ -189,8 +272,7 @@ fn the_cells_conserve_energy_and_none_falls_below_the_air_inlet() {
         // steady state: every coolant and body cell between the air inlet and the coolant
         // inlet, falling along the flow; what the coolant loses leaves with the air
         let p = part(ex.clone(), n, 0.0);
-        let cc = 960.0;
-        let (tf, tb) = steady(&p, cc);
+        let (tf, tb) = steady(&p, FLOW);
         for i in 0..n {
             assert!(tf[i] > AMBIENT && tb[i] > AMBIENT && tf[i] < INLET && tb[i] < tf[i], "n {n} cell {i}");
             if i > 0 {
@@ -199,7 +281,7 @@ fn the_cells_conserve_energy_and_none_falls_below_the_air_inlet() {
         }
         let mut out = [0.0; 6];
         let o = with_view(&tf, &tb, |v| p.observe(v, &mut out));
-        let lost = cc * (INLET - tf[n - 1]);
+        let lost = duty(&p, FLOW);
         assert!((o.air_out - lost).abs() < 1e-6 * lost, "n {n}: {} {lost}", o.air_out);
         // the mixed air outlet lies between the air inlet and the warmest body
         assert!(out[3] + 273.15 > AMBIENT && out[3] + 273.15 < tb[0]);

@@ -6,9 +6,12 @@
 //! while a drive model runs. Named library entries `[cold_plate.NAME]`.
 //!
 //! ```text
-//!   m_f c_f dT_f/dt = ṁ c_f (T_in − T_f) − UA_fb (T_f − T_b)
-//!   C_b     dT_b/dt = UA_fb (T_f − T_b) + P − UA_amb (T_b − T_amb)
+//!   m_f c_f dT_f/dt = ṁ c_f (T_in − T_f) − UA_fb (T̄_f − T_b)
+//!   C_b     dT_b/dt = UA_fb (T̄_f − T_b) + P − UA_amb (T_b − T_amb)
 //! ```
+//!
+//! T_f is the coolant's outlet, T̄_f its mean along the plate
+//! ([`super::ThermalView::channel_mean`]).
 
 use super::inverter::{plate_ducts, plate_params, read_plate};
 use super::params::{ParamKind, ParamSet, ParamSpec, Unit};
@@ -175,12 +178,15 @@ impl ThermalPart for ColdPlatePart {
         p.add(b, Local::Flow);
         p.add(f, Local::Inputs);
         p.add(b, Local::Inputs);
+        p.add(f, Local::Inlet);
+        p.add(b, Local::Inlet);
         p.air_out.push(b);
     }
     #[inline(always)]
     fn rhs(&self, v: &ThermalView, heat: f64, dx: &mut [f64]) -> PartFlows {
         let tb = v.own[0];
-        let q_fb = self.ua(v) * (v.fluid - tb);
+        let ua = self.ua(v);
+        let q_fb = ua * (v.channel_mean(ua, 1) - tb);
         let q_amb = self.ua_ambient * (tb - v.inputs.ambient);
         dx[0] = (q_fb + heat - q_amb) / self.body_capacity;
         PartFlows { fluid: -q_fb, air_out: q_amb }

@@ -210,6 +210,9 @@ pub enum Local {
     Cell(usize),
     /// its own state `i` (in the order of [`ThermalPart::states`])
     Own(usize),
+    /// its coolant inlet, the state upwind of it along the flow in either direction (the
+    /// hose cell or node before its first cell, or after its last when the flow reverses)
+    Inlet,
     /// its branch's flow (a coupling: kept out of the iteration matrix)
     Flow,
     /// the model's inputs (heat powers, vehicle speed: the drive's states; a coupling)
@@ -261,6 +264,20 @@ pub struct ThermalView<'a> {
     pub air_cp: f64,
     /// heat capacity per volume of the air masses \[J/(m³·K)\]
     pub air_volumetric_capacity: f64,
+}
+
+impl ThermalView<'_> {
+    /// The coolant's mean temperature along a channel cell whose state `fluid` is its outlet
+    /// and `inlet` its inlet, for the conductance `ua` to a wall at one temperature over
+    /// 1/`cells` of the flow path: T̄ = T_out + w (T_in − T_out), w the exponential profile's
+    /// ([`crate::thermal::three_mass::upwind_weight`] at N = ua / (cells ṁ c_p)), so that
+    /// `ua` (T̄ − T_wall) / `cells` is the channel's exact steady heat \[K\].
+    #[inline]
+    pub fn channel_mean(&self, ua: f64, cells: usize) -> f64 {
+        let c = self.coolant.density(self.fluid) * self.flow.abs() * self.coolant.cp(self.fluid);
+        let w = crate::thermal::three_mass::upwind_weight(ua / (cells as f64 * c));
+        self.fluid + w * (self.inlet - self.fluid)
+    }
 }
 
 /// The heat a part exchanges with the rest at one instant.

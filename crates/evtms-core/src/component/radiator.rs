@@ -182,6 +182,7 @@ pub struct CoreExchange {
 static TABLES: TableCache<RadiatorCore, (CoolantUa, Grid2)> = TableCache::new();
 
 impl Exchange for CoreExchange {
+    const BODY_ALONG_PATH: bool = true;
     fn prepare(&mut self, _ambient: f64) {
         let (core, geom) = (self.core, self.geom);
         self.tables =

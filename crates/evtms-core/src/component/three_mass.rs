@@ -259,6 +259,14 @@ pub trait Exchange: Send + Sync + std::fmt::Debug + Clone + 'static {
     /// How its air stream meets the body (the air mass is quasi-static, see
     /// [`ThreeMass::quasi_static`]).
     const AIR_STREAM: AirStream = AirStream::Mixed;
+    /// Whether the body's temperature follows the coolant's along its path (a radiator's
+    /// tubes and fins, which lie between coolant and air at every point of the core) rather
+    /// than being one temperature (a motor's housing, an inverter's plate: the default). The
+    /// coolant's mean temperature along a cell ([`ThermalView::channel_mean`]) is then taken on
+    /// the exponential profile of its conductance to the air (the coolant side in series with
+    /// the air stream's ε ṁ c_p) instead of to the body, which makes the steady state exact
+    /// for any number of cells.
+    const BODY_ALONG_PATH: bool = false;
     /// (fluid–body conductance \[W/K\], body–air conductance \[W/K\], mass flow of the air
     /// renewing the air mass \[kg/s\]) at one instant, with the air at `t_air` \[K\] (the
     /// conductance's property and natural-convection dependence).
@@ -389,16 +397,24 @@ impl<E: Exchange> ThermalPart for ThreeMassPart<E> {
         self.exchange.prepare(ambient);
     }
     fn pattern(&self, p: &mut LocalPattern) {
-        // cell i: its coolant and its body; cells meet only through the advection the
-        // network writes
-        for i in 0..self.cells {
+        // cell i: its coolant and its body, and the cell's inlet (its upwind neighbour in
+        // either direction: the coolant's mean temperature along the cell reads it)
+        let n = self.cells;
+        for i in 0..n {
             let (f, b) = (if i == 0 { Local::Fluid } else { Local::Cell(i) }, Local::Own(i));
+            let upwind = [
+                if i == 0 { Local::Inlet } else { Local::Cell(i - 1) },
+                if i + 1 == n { Local::Inlet } else { Local::Cell(i + 1) },
+            ];
             p.add(f, b);
             p.add(b, f);
             p.add(f, Local::Flow);
             p.add(b, Local::Flow);
             for row in [f, b] {
                 p.add(row, Local::Inputs);
+                for u in upwind {
+                    p.add(row, u);
+                }
             }
             p.air_out.push(b);
         }
@@ -506,7 +522,16 @@ impl<E: Exchange> ThreeMassPart<E> {
     /// What cell `i` sees: its coolant and its body, the rest as the component's.
     #[inline(always)]
     fn cell_view<'a>(&self, v: &ThermalView<'a>, i: usize) -> ThermalView<'a> {
-        ThermalView { fluid: v.cells[i], own: &v.own[i..i + 1], ..*v }
+        // the cell's inlet: its upwind neighbour along the flow (the component's inlet for the
+        // first cell along it)
+        let inlet = if v.flow >= 0.0 {
+            if i == 0 { v.inlet } else { v.cells[i - 1] }
+        } else if i + 1 == self.cells {
+            v.inlet
+        } else {
+            v.cells[i + 1]
+        };
+        ThermalView { fluid: v.cells[i], inlet, own: &v.own[i..i + 1], ..*v }
     }
 
     /// Mean body temperature \[K\], mixed air outlet \[K\] (the air streams of equal
@@ -539,13 +564,23 @@ impl<E: Exchange> ThreeMassPart<E> {
         let c = v.air_cp * air_flow;
         let eps0 = E::AIR_STREAM.effectiveness_of(ua0, c);
         let (ua_fb, ua_ba, _) = self.exchange.exchange_at(v, at, t_in + eps0 * (tb - t_in));
+        // the coolant exchanges at its mean temperature along the cell: on the profile of a
+        // channel at the body's temperature, or (a body along the path) of the coolant's
+        // conductance through the body to the air stream; exact in the steady state
+        let g = if E::BODY_ALONG_PATH {
+            let sink = E::AIR_STREAM.effectiveness_of(ua_ba, c) * c;
+            if ua_fb + sink > 0.0 { ua_fb * sink / (ua_fb + sink) } else { 0.0 }
+        } else {
+            ua_fb
+        };
+        let t_f = v.channel_mean(g, self.cells);
         let tm = ThreeMass {
             k_heat_fluid: self.k_heat_fluid,
             ua_fluid_body: ua_fb,
             ua_body_air: ua_ba,
             air_capacity_flow: c,
         };
-        let (h, ta) = tm.quasi_static(v.fluid, tb, heat, t_in, E::AIR_STREAM);
+        let (h, ta) = tm.quasi_static(t_f, tb, heat, t_in, E::AIR_STREAM);
         (tm, h, ta)
     }
 }

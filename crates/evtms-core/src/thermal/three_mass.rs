@@ -87,6 +87,29 @@ impl AirStream {
     }
 }
 
+/// Weight of the inlet in the mean coolant temperature of a channel cell whose outlet
+/// temperature is its state: T̄ = T_out + w (T_in − T_out) with w = 1/N − 1/(e^N − 1) at
+/// N = UA/(ṁ c_p) of the cell, the mean of the exponential profile along a channel at a
+/// uniform wall temperature, so that UA (T̄ − T_wall) is the exact steady heat ṁ c_p (T_in −
+/// T_out). w falls from 1/2 (the arithmetic mean, N → 0) to 0 (the mixed cell, N → ∞: no
+/// flow); a NaN N (no conductance and no flow) gives 0 \[-\].
+#[inline]
+pub fn upwind_weight(ntu: f64) -> f64 {
+    if ntu < 0.25 {
+        // the Bernoulli series (its next term is below 1e-13 here), where the closed form
+        // loses digits to cancellation
+        let n2 = ntu * ntu;
+        0.5 - ntu * (1.0 / 12.0 - n2 * (1.0 / 720.0 - n2 * (1.0 / 30240.0 - n2 / 1209600.0)))
+    } else if ntu < 700.0 {
+        1.0 / ntu - 1.0 / (ntu.exp() - 1.0)
+    } else if ntu >= 700.0 {
+        // e^−N below 1e-304: 1/N, and 0 at no flow (N = ∞)
+        1.0 / ntu
+    } else {
+        0.0
+    }
+}
+
 impl ThreeMass {
     /// Heat flows with a quasi-static air stream of kind `stream` (no air storage: `air` is
     /// 0 and the body's loss to the air is `air_out`), and the air outlet temperature (K).

@@ -487,7 +487,8 @@ impl TmsModel {
             Local::Own(i) if i < cp.n_states => Some(off + self.comp0() + cp.state + i),
             Local::Own(_) => None,
             Local::Flow => Some(off + self.net.q_index(cp.branch)),
-            Local::Inputs => None,
+            // two states (one per flow direction): `pattern_with` adds both
+            Local::Inlet | Local::Inputs => None,
         }
     }
 
@@ -548,6 +549,7 @@ impl TmsModel {
                 };
                 match col {
                     Local::Inputs => pat.add_all(r, input_states.iter().copied()),
+                    Local::Inlet => pat.add_all(r, cp.upwind.iter().map(|&k| off + k)),
                     Local::Flow if !coupling => {}
                     _ => {
                         if let Some(k) = self.local_index(off, c, col) {
