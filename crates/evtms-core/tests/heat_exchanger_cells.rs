@@ -55,9 +55,15 @@ fn part(ex: Constant, cells: usize, k_heat_fluid: f64) -> ThreeMassPart<Constant
 /// The coolant flow of the tests but one \[m³/s\] (about 960 W/K of capacity rate).
 const FLOW: f64 = 2.5e-4;
 
+/// The coolant's reference density, with which the network makes a mass flow of a volume flow
+/// \[kg/m³\].
+fn rho_ref() -> f64 {
+    Coolant.density(evtms_core::units::c_to_k(evtms_core::tms::build::RHO_REF_C))
+}
+
 /// Capacity rate of the coolant at `t` \[K\] and flow `q` \[m³/s\], as the part takes it \[W/K\].
 fn capacity(t: f64, q: f64) -> f64 {
-    Coolant.density(t) * q * Coolant.cp(t)
+    rho_ref() * q.abs() * Coolant.cp(t)
 }
 
 /// `f(view)` with coolant cells `tf` and bodies `tb` at the flow [`FLOW`].
@@ -72,6 +78,7 @@ fn with_flow<R>(tf: &[f64], tb: &[f64], q: f64, f: impl FnOnce(&ThermalView) -> 
         fluid: tf[0],
         cells: tf,
         flow: q,
+        mass_flow: rho_ref() * q.abs(),
         inlet: INLET,
         own: tb,
         coolant: &Coolant,
@@ -176,17 +183,24 @@ fn every_cell_count_has_the_exact_steady_duty_of_the_cross_flow_exchanger() {
     for q in [FLOW, FLOW * 3600.0 / 960.0] {
         // the body as good as the coolant (UA_fb → ∞): the textbook case
         let ex = Constant(1e9, 3530.0, ca / AIR_CP);
-        let cc = capacity(INLET, q);
-        let textbook = eps_cross_coolant_mixed(3530.0, cc, ca) * cc.min(ca) * (INLET - AMBIENT);
         let u = 1.0 / (1e-9 + 1.0 / (ca * (1.0 - (-3530.0f64 / ca).exp())));
         for n in [1, 2, 4, 8, 16, 32, 64] {
-            let got = duty(&part(ex.clone(), n, 0.0), q);
+            let p = part(ex.clone(), n, 0.0);
+            let got = duty(&p, q);
             let exact = duty_exact(u, n, q);
-
             assert!((got - exact).abs() < 1e-6 * exact, "q {q} n {n}: {got} against {exact}");
-            // the textbook takes one capacity rate (the coolant's at the inlet); the coolant's
-            // own falls by about 1.5 % along the core
-            assert!((got - textbook).abs() < 2e-2 * textbook, "q {q} n {n}: {got} against the textbook's {textbook}");
+            // the textbook takes one capacity rate; the coolant's c_p falls by a few per cent
+            // along the core, and a cell takes it at its outlet, so compare where the cells
+            // resolve that: the textbook at the coolant's mean temperature
+            if n >= 16 {
+                let (tf, _) = steady(&p, q);
+                let cc = capacity(0.5 * (INLET + tf[n - 1]), q);
+                let textbook = eps_cross_coolant_mixed(3530.0, cc, ca) * cc.min(ca) * (INLET - AMBIENT);
+                assert!(
+                    (got - textbook).abs() < 5e-3 * textbook,
+                    "q {q} n {n}: {got} against the textbook's {textbook}"
+                );
+            }
         }
     }
     // a finite coolant-side conductance in series: Q = C_c (1 − exp(−U/C_c)) ΔT at every N,
@@ -301,4 +315,35 @@ fn one_cell_is_the_single_cell_equations_exactly() {
     assert_eq!((a[0], c[0], air), (b[0], h.fluid, h.air_out));
     assert_eq!(p.states(), &["body"]);
     assert_eq!(part(Constant(1.0, 1.0, 1.0), 3, 0.0).states(), &["body", "body_1", "body_2"]);
+}
+
+#[test]
+fn reversed_flow_runs_through_the_cells_the_other_way() {
+    // the same exchanger and state with the flow reversed and the cells mirrored: every cell's
+    // rates are the mirrored ones, the heat to the air is the same, and each cell's mean reads
+    // its upwind neighbour along the flow (the component's inlet for the last cell)
+    let n = 4;
+    let p = part(Constant(1500.0, 3530.0, 2900.0 / AIR_CP), n, 0.0);
+    let tf = [352.0, 347.0, 343.5, 340.0];
+    let tb = [349.0, 345.0, 341.0, 338.5];
+    let (rf, rb): (Vec<f64>, Vec<f64>) = (tf.iter().rev().copied().collect(), tb.iter().rev().copied().collect());
+    let (mut own_f, mut cells_f) = (vec![0.0; n], vec![0.0; n]);
+    let (mut own_r, mut cells_r) = (vec![0.0; n], vec![0.0; n]);
+    let air_f = with_flow(&tf, &tb, FLOW, |v| p.rhs_cells(v, 0.0, &mut own_f, &mut cells_f));
+    let air_r = with_flow(&rf, &rb, -FLOW, |v| p.rhs_cells(v, 0.0, &mut own_r, &mut cells_r));
+    assert!((air_f - air_r).abs() < 1e-9 * air_f, "{air_f} {air_r}");
+    for i in 0..n {
+        let j = n - 1 - i;
+        assert!((own_f[i] - own_r[j]).abs() < 1e-12 && (cells_f[i] - cells_r[j]).abs() < 1e-9 * cells_f[i].abs());
+    }
+    // the inlet reaches the first cell along the flow only: the last in branch order when reversed
+    let (mut own_hot, mut cells_hot) = (vec![0.0; n], vec![0.0; n]);
+    with_flow(&rf, &rb, -FLOW, |v| {
+        let hot = ThermalView { inlet: v.inlet + 5.0, ..*v };
+        p.rhs_cells(&hot, 0.0, &mut own_hot, &mut cells_hot)
+    });
+    for i in 0..n - 1 {
+        assert_eq!((own_hot[i], cells_hot[i]), (own_r[i], cells_r[i]), "cell {i}");
+    }
+    assert!(cells_hot[n - 1] < cells_r[n - 1] && own_hot[n - 1] > own_r[n - 1]);
 }

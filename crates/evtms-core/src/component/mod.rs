@@ -203,6 +203,7 @@ pub enum HeatSource {
 
 /// A state (or cell) a part's equations read, relative to the part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum Local {
     /// its coolant cell's temperature (its first cell when it has several)
     Fluid,
@@ -245,6 +246,9 @@ pub struct ThermalView<'a> {
     pub cells: &'a [f64],
     /// flow of its branch \[m³/s\]
     pub flow: f64,
+    /// coolant mass flow of its branch, ρ_ref |flow| (as the network's advection takes it)
+    /// \[kg/s\]
+    pub mass_flow: f64,
     /// coolant inlet temperature (upwind neighbour) \[K\]
     pub inlet: f64,
     /// its own states
@@ -270,11 +274,13 @@ impl ThermalView<'_> {
     /// The coolant's mean temperature along a channel cell whose state `fluid` is its outlet
     /// and `inlet` its inlet, for the conductance `ua` to a wall at one temperature over
     /// 1/`cells` of the flow path: T̄ = T_out + w (T_in − T_out), w the exponential profile's
-    /// ([`crate::thermal::three_mass::upwind_weight`] at N = ua / (cells ṁ c_p)), so that
-    /// `ua` (T̄ − T_wall) / `cells` is the channel's exact steady heat \[K\].
+    /// ([`crate::thermal::three_mass::upwind_weight`] at N = ua / (cells ṁ c_p), ṁ =
+    /// [`ThermalView::mass_flow`], c_p at the cell's temperature: the advection's mean c_p
+    /// between inlet and outlet differs from it by well under 0.1 %), so that `ua` (T̄ −
+    /// T_wall) / `cells` is the channel's exact steady heat \[K\].
     #[inline]
     pub fn channel_mean(&self, ua: f64, cells: usize) -> f64 {
-        let c = self.coolant.density(self.fluid) * self.flow.abs() * self.coolant.cp(self.fluid);
+        let c = self.mass_flow * self.coolant.cp(self.fluid);
         let w = crate::thermal::three_mass::upwind_weight(ua / (cells as f64 * c));
         self.fluid + w * (self.inlet - self.fluid)
     }

@@ -179,6 +179,7 @@ mod tests {
             fluid: 300.0,
             cells: &[300.0],
             flow: 1e-4,
+            mass_flow: 0.106,
             inlet: 299.0,
             own: &own,
             coolant: &Coolant,

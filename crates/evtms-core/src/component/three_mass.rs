@@ -567,8 +567,9 @@ impl<E: Exchange> ThreeMassPart<E> {
         // the coolant exchanges at its mean temperature along the cell: on the profile of a
         // channel at the body's temperature, or (a body along the path) of the coolant's
         // conductance through the body to the air stream; exact in the steady state
+        let eps = E::AIR_STREAM.effectiveness_of(ua_ba, c);
         let g = if E::BODY_ALONG_PATH {
-            let sink = E::AIR_STREAM.effectiveness_of(ua_ba, c) * c;
+            let sink = eps * c;
             if ua_fb + sink > 0.0 { ua_fb * sink / (ua_fb + sink) } else { 0.0 }
         } else {
             ua_fb
@@ -580,7 +581,7 @@ impl<E: Exchange> ThreeMassPart<E> {
             ua_body_air: ua_ba,
             air_capacity_flow: c,
         };
-        let (h, ta) = tm.quasi_static(t_f, tb, heat, t_in, E::AIR_STREAM);
+        let (h, ta) = tm.quasi_static_at(eps, t_f, tb, heat, t_in);
         (tm, h, ta)
     }
 }

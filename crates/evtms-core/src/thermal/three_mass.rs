@@ -7,9 +7,11 @@
 //!   m_a c_a dT_a/dt = α_ba A_ba (T_b − T_a) − ṁ_a c_a (T_a − T_air,in)
 //! ```
 //!
-//! with k_heat,fluid + k_heat,body = 1. The fluid and air masses are perfectly mixed, so
-//! their outlet temperatures equal their mean temperatures (T_out = T̄, upwind cells). The
-//! coolant advection term ṁ_f c_f (T_in − T_f) belongs to the coolant network (it is written
+//! with k_heat,fluid + k_heat,body = 1. As implemented, the fluid mass's state is its outlet
+//! temperature (upwind cells), and its exchange with the body is taken at the coolant's mean
+//! along the channel, between inlet and outlet on the exponential profile
+//! ([`crate::component::ThermalView::channel_mean`], [`upwind_weight`]); the air mass is
+//! perfectly mixed (its outlet is its mean). The coolant advection term ṁ_f c_f (T_in − T_f) belongs to the coolant network (it is written
 //! once, for every cell, in enthalpy form), so [`ThreeMass::heat_flows`] returns the
 //! exchange terms only. An adiabatic component (P = 0, no air renewal) conserves
 //! C_f T_f + C_b T_b + C_a T_a exactly.
@@ -96,17 +98,19 @@ impl AirStream {
 #[inline]
 pub fn upwind_weight(ntu: f64) -> f64 {
     if ntu < 0.25 {
-        // the Bernoulli series (its next term is below 1e-13 here), where the closed form
+        // a negative N (no physical conductance gives one) as N = 0
+        let n = ntu.max(0.0);
+        // the Bernoulli series (its next term is below 1e-16 here), where the closed form
         // loses digits to cancellation
-        let n2 = ntu * ntu;
-        0.5 - ntu * (1.0 / 12.0 - n2 * (1.0 / 720.0 - n2 * (1.0 / 30240.0 - n2 / 1209600.0)))
+        let n2 = n * n;
+        0.5 - n * (1.0 / 12.0 - n2 * (1.0 / 720.0 - n2 * (1.0 / 30240.0 - n2 * (1.0 / 1209600.0 - n2 / 47900160.0))))
     } else if ntu < 700.0 {
         1.0 / ntu - 1.0 / (ntu.exp() - 1.0)
-    } else if ntu >= 700.0 {
+    } else if ntu.is_nan() {
+        0.0
+    } else {
         // e^−N below 1e-304: 1/N, and 0 at no flow (N = ∞)
         1.0 / ntu
-    } else {
-        0.0
     }
 }
 
@@ -116,8 +120,14 @@ impl ThreeMass {
     /// At zero air flow nothing leaves by the air.
     #[inline]
     pub fn quasi_static(&self, t_f: f64, t_b: f64, p: f64, t_air_in: f64, stream: AirStream) -> (ThreeMassFlows, f64) {
+        self.quasi_static_at(stream.effectiveness_of(self.ua_body_air, self.air_capacity_flow), t_f, t_b, p, t_air_in)
+    }
+
+    /// [`ThreeMass::quasi_static`] with the air stream's effectiveness `eps` already known
+    /// (`stream.effectiveness_of(ua_body_air, air_capacity_flow)`).
+    #[inline]
+    pub fn quasi_static_at(&self, eps: f64, t_f: f64, t_b: f64, p: f64, t_air_in: f64) -> (ThreeMassFlows, f64) {
         let c = self.air_capacity_flow;
-        let eps = stream.effectiveness_of(self.ua_body_air, c);
         let t_out = t_air_in + eps * (t_b - t_air_in);
         let air_out = eps * c * (t_b - t_air_in);
         let q_fb = self.ua_fluid_body * (t_f - t_b);
