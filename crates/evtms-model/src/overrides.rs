@@ -262,6 +262,83 @@ impl Scenario {
         Ok((ty, entry, spec))
     }
 
+    /// Sets every `(key, value)` of this scenario (the keys [`Scenario::set`] takes) as a
+    /// whole: the values are checked as [`Scenario::set`] checks each of them, then the layout
+    /// is rebuilt and checked once for all the `components.…` and `layout.…` keys, where
+    /// setting them one by one rebuilds and checks it once per key (a sweep run's values).
+    /// The result is the scenario the keys give one after the other. If anything is refused,
+    /// the keys are set one by one instead, so the error is the one the first refused key
+    /// gives then (the keys before it set, as with [`Scenario::set`] in turn).
+    pub fn set_all<'a>(
+        &mut self,
+        overrides: impl IntoIterator<Item = (&'a str, &'a Value)>,
+    ) -> Result<(), OverrideError> {
+        let overrides: Vec<(&str, &Value)> = overrides.into_iter().collect();
+        if self.set_together(&overrides).is_err() {
+            for (k, v) in overrides {
+                self.set(k, v)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Scenario::set_all`]'s single rebuild: the scenario is changed only if every key is
+    /// accepted.
+    fn set_together(&mut self, overrides: &[(&str, &Value)]) -> Result<(), OverrideError> {
+        let mut library: Option<Library> = None;
+        let mut layout: Option<Layout> = None;
+        let mut conditions = self.conditions;
+        // what the rebuild builds again: (kind, entry) of the library, and element names
+        let mut entries: Vec<(&'static str, String)> = Vec::new();
+        let mut elements: Vec<String> = Vec::new();
+        for &(key, value) in overrides {
+            let (head, rest) = key.split_once('.').unwrap_or((key, ""));
+            match head {
+                "components" => {
+                    let (ty, entry, spec) = self.component_target(key, rest)?;
+                    let lib = library.get_or_insert_with(|| (*self.layout.library).clone());
+                    let Some(set) = lib.entries.get_mut(&(ty.name().to_string(), entry.to_string())) else {
+                        return Err(err(key, "no such library section"));
+                    };
+                    set_param(key, set, spec, value)?;
+                    ty.check_entry(set).map_err(|e| err(key, e.to_string()))?;
+                    entries.push((ty.name(), entry.to_string()));
+                }
+                "layout" if !rest.is_empty() => {
+                    let (name, param) = rest.split_once('.').unwrap_or((rest, ""));
+                    let l = layout.get_or_insert_with(|| self.layout.clone());
+                    let Some(e) = l.branches.iter_mut().flat_map(|b| b.elements.iter_mut()).find(|e| e.name == name)
+                    else {
+                        return Err(err(key, "unknown element"));
+                    };
+                    let Some(ty) = self.layout.library.registry.get(&e.kind) else {
+                        return Err(err(key, "unknown kind"));
+                    };
+                    let Some(spec) = find_spec(ty.element_params(), param) else {
+                        return Err(err(key, "unknown parameter"));
+                    };
+                    set_param(key, &mut e.params, spec, value)?;
+                    elements.push(name.to_string());
+                }
+                "conditions" => {
+                    set_condition(&mut conditions, key, rest, value)?;
+                    conditions.validate().map_err(|e| err(key, e.rule))?;
+                }
+                _ => return Err(err(key, "not a key of the scenario")),
+            }
+        }
+        if library.is_some() || layout.is_some() {
+            let base = layout.as_ref().unwrap_or(&self.layout);
+            let lib = library.map(Arc::new).unwrap_or_else(|| self.layout.library.clone());
+            let key = overrides.first().map(|(k, _)| *k).unwrap_or("");
+            let changed =
+                |e: &NamedElement| elements.contains(&e.name) || entries.iter().any(|(k, n)| builds_from(e, k, n));
+            self.layout = rebuild(base, lib, key, changed)?;
+        }
+        self.conditions = conditions;
+        Ok(())
+    }
+
     fn set_component(&mut self, key: &str, rest: &str, value: &Value) -> Result<(), OverrideError> {
         let (ty, entry, spec) = self.component_target(key, rest)?;
         let (kind, section) = (ty.name(), ty.section());
@@ -413,10 +490,12 @@ impl ScenarioFiles {
     ) -> Result<(), OverrideError> {
         let (first, rest): (Vec<_>, Vec<_>) =
             overrides.into_iter().partition(|(k, _)| matches!(*k, "layout" | "cycle"));
-        for (k, v) in first.into_iter().chain(rest) {
+        // the files first, then the scenario's own keys with one rebuild of the layout
+        let (files, own): (Vec<_>, Vec<_>) = rest.into_iter().partition(|(k, _)| k.starts_with("vehicle."));
+        for (k, v) in first.into_iter().chain(files) {
             self.set(k, v)?;
         }
-        Ok(())
+        self.scenario.set_all(own)
     }
 
     fn set_vehicle(&mut self, key: &str, rest: &str, value: &Value) -> Result<(), OverrideError> {

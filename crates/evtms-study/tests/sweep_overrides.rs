@@ -166,3 +166,48 @@ fn a_library_entry_no_element_is_built_from_is_reported_unused() {
     let b = ScenarioFiles::load(lay, c.to_str().unwrap(), Some(&comps), None, RunConditions::default()).unwrap();
     assert!(b.scenario.uses(unused).unwrap());
 }
+
+/// The values a sweep run sets (pump entry, hose elements, a condition, the vehicle).
+fn run_values() -> Vec<(&'static str, Value)> {
+    vec![
+        ("components.pump.ecp65.max_power_w", n(50.0)),
+        ("layout.h_f_supply.diameter_mm", n(28.0)),
+        ("components.pump.ecp65.efficiency.fixed_loss_w", n(1.5)),
+        ("conditions.ambient_c", n(35.0)),
+        ("layout.h_f_return.diameter_mm", n(30.0)),
+        ("vehicle.vehicle.mass_kg", n(2100.0)),
+        ("layout.h_f_supply.diameter_mm", n(26.0)),
+    ]
+}
+
+#[test]
+fn setting_all_at_once_gives_the_scenario_of_one_key_after_the_other() {
+    let values = run_values();
+    let mut together = base();
+    together.set_all(values.iter().map(|(k, v)| (*k, v))).unwrap();
+    let mut apart = base();
+    for (k, v) in &values {
+        apart.set(k, v).unwrap();
+    }
+    // Debug prints every parameter and built component (floats round-trip exactly)
+    assert_eq!(format!("{:?}", together.scenario), format!("{:?}", apart.scenario));
+    let e = together.scenario.layout.elements().find(|e| e.name == "h_f_supply").unwrap();
+    assert!((e.params.num("diameter_mm").unwrap() - 0.026).abs() < 1e-15, "the last value of a key wins");
+    assert_eq!(together.scenario.conditions.ambient_c, 35.0);
+    assert_eq!(together.scenario.vehicle.as_ref().unwrap().vehicle.mass_kg, 2100.0);
+}
+
+#[test]
+fn a_refusal_among_all_is_the_one_key_after_the_other_gives() {
+    let mut values = run_values();
+    values.insert(3, ("layout.h_f_supply.diameter_mm", n(0.0)));
+    let mut together = base();
+    let e1 = together.set_all(values.iter().map(|(k, v)| (*k, v))).expect_err("a zero diameter");
+    let mut apart = base();
+    let e2 = values.iter().find_map(|(k, v)| apart.set(k, v).err()).unwrap();
+    assert_eq!(e1, e2);
+    assert_eq!(e1.key, "layout.h_f_supply.diameter_mm");
+    let unknown = [("components.pump.ecp65.max_power_w", n(50.0)), ("layout.h_nowhere.diameter_mm", n(30.0))];
+    let e = base().set_all(unknown.iter().map(|(k, v)| (*k, v))).expect_err("unknown element");
+    assert!(e.rule.contains("unknown element `h_nowhere`") && e.rule.contains("h_f_supply"), "{e}");
+}
