@@ -263,12 +263,14 @@ impl Scenario {
     }
 
     /// Sets every `(key, value)` of this scenario (the keys [`Scenario::set`] takes) as a
-    /// whole: the values are checked as [`Scenario::set`] checks each of them, then the layout
-    /// is rebuilt and checked once for all the `components.…` and `layout.…` keys, where
-    /// setting them one by one rebuilds and checks it once per key (a sweep run's values).
-    /// The result is the scenario the keys give one after the other. If anything is refused,
-    /// the keys are set one by one instead, so the error is the one the first refused key
-    /// gives then (the keys before it set, as with [`Scenario::set`] in turn).
+    /// whole: each value is checked as [`Scenario::set`] checks it, then the layout is rebuilt
+    /// and checked once for all the `components.…` and `layout.…` keys, where setting them one
+    /// by one rebuilds and checks it once per key (a sweep run's values). The result is the
+    /// scenario the keys give one after the other; only the layout between two keys is not
+    /// checked, so values that are valid together are accepted whatever their order. If
+    /// anything is refused, the keys are set one by one instead, so the error is the one the
+    /// first refused key gives then (the keys before it set, as with [`Scenario::set`] in
+    /// turn).
     pub fn set_all<'a>(
         &mut self,
         overrides: impl IntoIterator<Item = (&'a str, &'a Value)>,
