@@ -285,12 +285,14 @@ impl Table1 {
 }
 
 /// Bilinear table z(x, y) on a rectangular grid, clamped at the edges.
-/// Values are stored row-major: `z[i * ny + j]` is z(x_i, y_j).
+/// Values are stored row-major: `z[i * ny + j]` is z(x_i, y_j), shared between clones (an
+/// efficiency map is hundreds of kilobytes, and every run's model holds a copy of its
+/// vehicle's).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid2 {
     x: Axis,
     y: Axis,
-    z: Vec<f64>,
+    z: std::sync::Arc<[f64]>,
 }
 
 impl Grid2 {
@@ -322,7 +324,7 @@ impl Grid2 {
                 });
             }
         }
-        Ok(Self { x, y, z })
+        Ok(Self { x, y, z: z.into() })
     }
     /// Checks every value against `ok`, naming the first offender.
     pub fn check_values(&self, ok: impl Fn(f64) -> bool, reason: &str) -> Result<(), TableError> {

@@ -155,3 +155,25 @@ fn energy_integrals_agree_with_a_tight_tolerance_run() {
     }
     assert!(tight.summary.solver.steps > 10 * loose.summary.solver.steps);
 }
+
+#[test]
+fn the_drive_heat_is_converged_in_the_efficiency_maps_grid() {
+    // the built-in maps sample the loss models (docs/edrive.md, "Map resolution"): halving the
+    // default grid's cells must not move the heat the drive gives the coolant over a cycle by
+    // more than the 0.1 % every reported energy is held to (on the former 61 × 51 grid it
+    // moved by 1.1 %)
+    use evtms_core::powertrain::{MapGrid, generate_maps};
+    let base = VehicleConfig::builtin();
+    let (ml, il) = base.loss_models.clone().expect("built-in maps come from the loss models");
+    let g = MapGrid::default();
+    let fine = MapGrid { n_speed: 2 * g.n_speed - 1, n_torque: 2 * g.n_torque - 1, ..g };
+    let mut finer = base.clone();
+    (finer.edrive.motor, finer.edrive.inverter) = generate_maps(&base.edrive.envelope, &ml, &il, &fine).unwrap();
+    let c = builtin_cycle("wltc").unwrap();
+    let heat = |v: &VehicleConfig| {
+        let r = run_drive(v, &c, &DriveOptions::default(), &mut evtms_solve::NullSink).unwrap();
+        (0..N_WHEELS).map(|i| r.state[idx::E_MOTOR_HEAT + i] + r.state[idx::E_INVERTER_HEAT + i]).sum::<f64>()
+    };
+    let (a, b) = (heat(&base), heat(&finer));
+    assert!((a - b).abs() < 1e-3 * b, "drive heat over WLTC {a:.0} J on the default grid, {b:.0} J on the finer");
+}

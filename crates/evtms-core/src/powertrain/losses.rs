@@ -86,21 +86,55 @@ impl MotorLossModel {
 
     /// Total motor loss at torque `tau` \[N·m\] and speed `omega` \[rad/s\] \[W\].
     pub fn loss(&self, env: &TorqueEnvelope, tau: f64, omega: f64) -> f64 {
-        let w = omega.abs();
-        let fd = self.fw_ratio(env, w);
-        let copper = self.copper_w_per_nm2 * tau * tau * (1.0 + fd * fd);
-        let w_ref = crate::units::rpm_to_rads(self.iron_ref_speed_rpm);
-        let iron = self.iron_loss_ref_w * (w / w_ref).powf(self.iron_exponent);
-        let wm = env.max_speed();
-        let mech = (self.friction_torque_nm + self.viscous_nm_per_rad_s * w) * w
-            + self.windage_at_max_speed_w * (w / wm).powi(3);
-        copper + iron + mech
+        self.at_speed(env, omega).loss(self, tau)
     }
 
     /// Peak phase current at (τ, ω), including the field-weakening current \[A\].
     pub fn phase_current(&self, env: &TorqueEnvelope, inv: &InverterLossModel, tau: f64, omega: f64) -> f64 {
-        let fd = self.fw_ratio(env, omega.abs());
-        tau.abs() / inv.torque_constant_nm_per_a * (1.0 + fd * fd).sqrt()
+        self.at_speed(env, omega).phase_current(inv, tau)
+    }
+
+    /// The parts of the loss that depend on the speed `omega` \[rad/s\] alone (a map's row
+    /// is sampled at one speed: its iron loss is computed once, not once per torque).
+    pub fn at_speed(&self, env: &TorqueEnvelope, omega: f64) -> SpeedLosses {
+        let w = omega.abs();
+        let fd = self.fw_ratio(env, w);
+        let w_ref = crate::units::rpm_to_rads(self.iron_ref_speed_rpm);
+        let wm = env.max_speed();
+        SpeedLosses {
+            current_factor_sq: 1.0 + fd * fd,
+            current_factor: (1.0 + fd * fd).sqrt(),
+            iron: self.iron_loss_ref_w * (w / w_ref).powf(self.iron_exponent),
+            mech: (self.friction_torque_nm + self.viscous_nm_per_rad_s * w) * w
+                + self.windage_at_max_speed_w * (w / wm).powi(3),
+        }
+    }
+}
+
+/// A motor's losses at one speed ([`MotorLossModel::at_speed`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpeedLosses {
+    /// 1 + f_d², the copper loss's field-weakening factor \[-\]
+    pub current_factor_sq: f64,
+    /// √(1 + f_d²), the phase current's \[-\]
+    pub current_factor: f64,
+    /// iron loss \[W\]
+    pub iron: f64,
+    /// bearings, seals and windage \[W\]
+    pub mech: f64,
+}
+
+impl SpeedLosses {
+    /// Total motor loss at torque `tau` \[N·m\] \[W\].
+    #[inline]
+    pub fn loss(&self, m: &MotorLossModel, tau: f64) -> f64 {
+        let copper = m.copper_w_per_nm2 * tau * tau * self.current_factor_sq;
+        copper + self.iron + self.mech
+    }
+    /// Peak phase current at torque `tau` \[N·m\] \[A\].
+    #[inline]
+    pub fn phase_current(&self, inv: &InverterLossModel, tau: f64) -> f64 {
+        tau.abs() / inv.torque_constant_nm_per_a * self.current_factor
     }
 }
 
@@ -119,7 +153,14 @@ impl InverterLossModel {
     }
 }
 
-/// Grid on which loss models are sampled into maps.
+/// Grid on which loss models are sampled into maps. The default, 241 × 201 points (0.52 rad/s
+/// and 5.4 N·m apart for the built-in motor), is where the maps stop mattering: between the
+/// nodes the bilinear efficiency departs from the loss model most at low torque, where
+/// η = τω / (τω + P_loss) rises steeply, and on 61 × 51 points that made the drive heat over
+/// WLTC 1.35 % too large and the warmest inverter 0.1–0.28 K too warm. The default is within
+/// 0.004 K (motor), 0.010 K (inverter) and 0.07 % (drive heat) of a 601 × 501 grid, and
+/// halving its cells moves the drive heat over WLTC by 0.063 % (`docs/edrive.md`, "Map
+/// resolution").
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapGrid {
     /// number of speed points
@@ -136,7 +177,7 @@ pub struct MapGrid {
 
 impl Default for MapGrid {
     fn default() -> Self {
-        Self { n_speed: 61, n_torque: 51, min_speed_fraction: 0.01, min_torque_fraction: 0.01, eta_floor: 0.05 }
+        Self { n_speed: 241, n_torque: 201, min_speed_fraction: 0.01, min_torque_fraction: 0.01, eta_floor: 0.05 }
     }
 }
 
@@ -156,12 +197,14 @@ pub fn generate_maps(
     let ws = axis(grid.min_speed_fraction * wmax, wmax, grid.n_speed);
     let ts = axis(grid.min_torque_fraction * tmax, tmax, grid.n_torque);
     let floor = grid.eta_floor;
-    let mut em = [Vec::new(), Vec::new()];
-    let mut iv = [Vec::new(), Vec::new()];
+    let n = ws.len() * ts.len();
+    let mut em = [Vec::with_capacity(n), Vec::with_capacity(n)];
+    let mut iv = [Vec::with_capacity(n), Vec::with_capacity(n)];
     for &w in &ws {
+        let at = motor.at_speed(env, w);
         for &t in &ts {
-            let i = motor.phase_current(env, inv, t, w);
-            let l_em = motor.loss(env, t, w);
+            let i = at.phase_current(inv, t);
+            let l_em = at.loss(motor, t);
             let l_inv = inv.loss(i);
             let p = t * w;
             // motoring
