@@ -138,10 +138,14 @@ fn steady(p: &ThreeMassPart<Constant>, q: f64) -> (Vec<f64>, Vec<f64>) {
 /// Heat the exchanger passes from coolant to air in steady state at flow `q` \[W\]: what the
 /// cells' coolant loses along the flow.
 fn duty(p: &ThreeMassPart<Constant>, q: f64) -> f64 {
-    let (tf, _) = steady(p, q);
+    coolant_loss(&steady(p, q).0, q)
+}
+
+/// Heat the coolant loses through cells at `tf` \[K\] along the flow `q` from [`INLET`] \[W\].
+fn coolant_loss(tf: &[f64], q: f64) -> f64 {
     let mut t_up = INLET;
     let mut lost = 0.0;
-    for &t in &tf {
+    for &t in tf {
         lost += capacity(t, q) * (t_up - t);
         t_up = t;
     }
@@ -295,7 +299,7 @@ fn the_cells_conserve_energy_and_none_falls_below_the_air_inlet() {
         }
         let mut out = [0.0; 6];
         let o = with_view(&tf, &tb, |v| p.observe(v, &mut out));
-        let lost = duty(&p, FLOW);
+        let lost = coolant_loss(&tf, FLOW);
         assert!((o.air_out - lost).abs() < 1e-6 * lost, "n {n}: {} {lost}", o.air_out);
         // the mixed air outlet lies between the air inlet and the warmest body
         assert!(out[3] + 273.15 > AMBIENT && out[3] + 273.15 < tb[0]);

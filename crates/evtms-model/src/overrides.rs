@@ -190,8 +190,7 @@ impl Scenario {
             "layout" if !rest.is_empty() => self.set_element(key, rest, value),
             "conditions" => {
                 let mut c = self.conditions;
-                set_condition(&mut c, key, rest, value)?;
-                c.validate().map_err(|e| err(key, e.rule))?;
+                set_checked_condition(&mut c, key, rest, value)?;
                 self.conditions = c;
                 Ok(())
             }
@@ -297,35 +296,14 @@ impl Scenario {
             let (head, rest) = key.split_once('.').unwrap_or((key, ""));
             match head {
                 "components" => {
-                    let (ty, entry, spec) = self.component_target(key, rest)?;
                     let lib = library.get_or_insert_with(|| (*self.layout.library).clone());
-                    let Some(set) = lib.entries.get_mut(&(ty.name().to_string(), entry.to_string())) else {
-                        return Err(err(key, "no such library section"));
-                    };
-                    set_param(key, set, spec, value)?;
-                    ty.check_entry(set).map_err(|e| err(key, e.to_string()))?;
-                    entries.push((ty.name(), entry.to_string()));
+                    entries.push(self.set_entry_param(lib, key, rest, value)?);
                 }
                 "layout" if !rest.is_empty() => {
-                    let (name, param) = rest.split_once('.').unwrap_or((rest, ""));
                     let l = layout.get_or_insert_with(|| self.layout.clone());
-                    let Some(e) = l.branches.iter_mut().flat_map(|b| b.elements.iter_mut()).find(|e| e.name == name)
-                    else {
-                        return Err(err(key, "unknown element"));
-                    };
-                    let Some(ty) = self.layout.library.registry.get(&e.kind) else {
-                        return Err(err(key, "unknown kind"));
-                    };
-                    let Some(spec) = find_spec(ty.element_params(), param) else {
-                        return Err(err(key, "unknown parameter"));
-                    };
-                    set_param(key, &mut e.params, spec, value)?;
-                    elements.push(name.to_string());
+                    elements.push(self.set_element_param(l, key, rest, value)?);
                 }
-                "conditions" => {
-                    set_condition(&mut conditions, key, rest, value)?;
-                    conditions.validate().map_err(|e| err(key, e.rule))?;
-                }
+                "conditions" => set_checked_condition(&mut conditions, key, rest, value)?,
                 _ => return Err(err(key, "not a key of the scenario")),
             }
         }
@@ -342,23 +320,50 @@ impl Scenario {
     }
 
     fn set_component(&mut self, key: &str, rest: &str, value: &Value) -> Result<(), OverrideError> {
-        let (ty, entry, spec) = self.component_target(key, rest)?;
-        let (kind, section) = (ty.name(), ty.section());
         let mut new = (*self.layout.library).clone();
-        let Some(set) = new.entries.get_mut(&(kind.to_string(), entry.to_string())) else {
-            return Err(err(key, format!("the component library has no [{section}] section")));
-        };
-        set_param(key, set, spec, value)?;
-        ty.check_entry(set).map_err(|e| err(key, e.to_string()))?;
-        self.layout = rebuild(&self.layout, Arc::new(new), key, |e| builds_from(e, kind, entry))?;
+        let (kind, entry) = self.set_entry_param(&mut new, key, rest, value)?;
+        self.layout = rebuild(&self.layout, Arc::new(new), key, |e| builds_from(e, kind, &entry))?;
         Ok(())
     }
 
     fn set_element(&mut self, key: &str, rest: &str, value: &Value) -> Result<(), OverrideError> {
-        let (name, param) = rest.split_once('.').unwrap_or((rest, ""));
         let mut layout = self.layout.clone();
-        let names: Vec<String> = layout.elements().map(|e| e.name.clone()).collect();
+        let name = self.set_element_param(&mut layout, key, rest, value)?;
+        self.layout = rebuild(&layout, self.layout.library.clone(), key, |e| e.name == name)?;
+        Ok(())
+    }
+
+    /// Sets the library parameter `components.REST` in `lib` (a copy of this scenario's
+    /// library) and checks its entry: the (kind, entry) whose elements need building again.
+    fn set_entry_param(
+        &self,
+        lib: &mut Library,
+        key: &str,
+        rest: &str,
+        value: &Value,
+    ) -> Result<(&'static str, String), OverrideError> {
+        let (ty, entry, spec) = self.component_target(key, rest)?;
+        let (kind, section) = (ty.name(), ty.section());
+        let Some(set) = lib.entries.get_mut(&(kind.to_string(), entry.to_string())) else {
+            return Err(err(key, format!("the component library has no [{section}] section")));
+        };
+        set_param(key, set, spec, value)?;
+        ty.check_entry(set).map_err(|e| err(key, e.to_string()))?;
+        Ok((kind, entry.to_string()))
+    }
+
+    /// Sets the element parameter `layout.REST` (`ELEMENT.PARAM`) in `layout` (a copy of this
+    /// scenario's): the element's name, whose component needs building again.
+    fn set_element_param(
+        &self,
+        layout: &mut Layout,
+        key: &str,
+        rest: &str,
+        value: &Value,
+    ) -> Result<String, OverrideError> {
+        let (name, param) = rest.split_once('.').unwrap_or((rest, ""));
         let Some(e) = layout.branches.iter_mut().flat_map(|b| b.elements.iter_mut()).find(|e| e.name == name) else {
+            let names: Vec<String> = self.layout.elements().map(|e| e.name.clone()).collect();
             return Err(err(
                 key,
                 format!("unknown element `{name}` of layout {} (known: {})", self.layout.name, names.join(", ")),
@@ -379,9 +384,14 @@ impl Scenario {
             ));
         };
         set_param(key, &mut e.params, spec, value)?;
-        self.layout = rebuild(&layout, self.layout.library.clone(), key, |e| e.name == name)?;
-        Ok(())
+        Ok(name.to_string())
     }
+}
+
+/// Sets one run condition and checks the conditions with it.
+fn set_checked_condition(c: &mut RunConditions, key: &str, name: &str, v: &Value) -> Result<(), OverrideError> {
+    set_condition(c, key, name, v)?;
+    c.validate().map_err(|e| err(key, e.rule))
 }
 
 /// Sets one run condition (not yet validated).

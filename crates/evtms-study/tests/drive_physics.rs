@@ -77,6 +77,11 @@ fn coast_down_matches_the_closed_form_and_a_fine_rk4() {
     assert!(x[idx::SPEED] < 0.5 * v0);
 }
 
+/// Heat of every motor and inverter over a run, from the drive's final state \[J\].
+fn drive_heat(x: &[f64]) -> f64 {
+    (0..N_WHEELS).map(|i| x[idx::E_MOTOR_HEAT + i] + x[idx::E_INVERTER_HEAT + i]).sum()
+}
+
 fn drive(cycle: &str, opts: &DriveOptions) -> (evtms_study::drive::DriveResult, MemorySink) {
     let cfg = VehicleConfig::builtin();
     let c = builtin_cycle(cycle).unwrap();
@@ -90,7 +95,7 @@ fn battery_energy_is_wheel_energy_plus_drive_losses() {
     for cycle in ["wltc", "artemis"] {
         let (r, _) = drive(cycle, &DriveOptions::default());
         let x = &r.state;
-        let heat: f64 = (0..N_WHEELS).map(|i| x[idx::E_MOTOR_HEAT + i] + x[idx::E_INVERTER_HEAT + i]).sum();
+        let heat = drive_heat(x);
         let battery = x[idx::E_BATTERY];
         let mech = x[idx::E_MECH];
         assert!(
@@ -171,8 +176,7 @@ fn the_drive_heat_is_converged_in_the_efficiency_maps_grid() {
     (finer.edrive.motor, finer.edrive.inverter) = generate_maps(&base.edrive.envelope, &ml, &il, &fine).unwrap();
     let c = builtin_cycle("wltc").unwrap();
     let heat = |v: &VehicleConfig| {
-        let r = run_drive(v, &c, &DriveOptions::default(), &mut evtms_solve::NullSink).unwrap();
-        (0..N_WHEELS).map(|i| r.state[idx::E_MOTOR_HEAT + i] + r.state[idx::E_INVERTER_HEAT + i]).sum::<f64>()
+        drive_heat(&run_drive(v, &c, &DriveOptions::default(), &mut evtms_solve::NullSink).unwrap().state)
     };
     let (a, b) = (heat(&base), heat(&finer));
     assert!((a - b).abs() < 1e-3 * b, "drive heat over WLTC {a:.0} J on the default grid, {b:.0} J on the finer");
